@@ -99,7 +99,11 @@ CONTROLLERS = ('ct', 'lwpr', 'spgp', 'sogp')
 LABELS = {'ct': 'CT (10 % model)', 'lwpr': 'LWPR', 'spgp': 'SPGP', 'sogp': 'SOGP'}
 LWPR_RATE_HZ = 500.0  # paper: 400 Hz; 2.5 ms is not a multiple of the 1 ms base step
 GP_RATE_HZ = 100.0
-ONLY_CHOICES = ('full', 'gravity', 'timing')
+ONLY_CHOICES = ('full', 'gravity', 'timing', 'targets')
+DEFAULT_SEEDS = (0, 1, 2, 3, 4)
+DEFAULT_WORLDS = ('realistic', 'ideal')
+HELDOUT_S = 19.2  # three periods of the default held-out motion's length scale, s
+QUICK_HELDOUT_S = 2.0
 FULL_CHECKPOINTS = (2000, 4000, 6000, 8000, 10000, 12000, 14000, 20000, 50000, 100000)
 QUICK_CHECKPOINTS = (250, 500, 1000, 2000)
 QUICK_CYCLES = 2
@@ -115,6 +119,14 @@ class RunSpec:
     prior: str
     n_cycles: int
     overrides: tuple[str, ...] = dataclasses.field(default=())
+    world: str = 'realistic'
+    seed: int = 0
+    heldout_seconds: float = 0.0
+
+    @property
+    def key(self) -> str:
+        """Unique name of the run among all worlds and seeds: ``world/seedN/name``."""
+        return f'{self.world}/seed{self.seed}/{self.name}'
 
 
 def cycles_for(learn_seconds: float, period: float) -> int:
@@ -137,7 +149,8 @@ def cycles_for(learn_seconds: float, period: float) -> int:
 
 
 def experiment_specs(quick: bool, priors: collections.abc.Sequence[str], period: float,
-                     seed: int = 0) -> list[RunSpec]:
+                     seed: int = 0, world: str = 'realistic',
+                     heldout_seconds: float = 0.0) -> list[RunSpec]:
     """
     List the closed-loop runs for the given priors ('full', 'gravity'); see the module docstring.
 
@@ -151,8 +164,18 @@ def experiment_specs(quick: bool, priors: collections.abc.Sequence[str], period:
         Trajectory period, s, to size the runs.
     seed
         Seed of the model error, sensor noise and learner initialisation (all runs).
+    world
+        Simulated world, one of :data:`sim_node.worlds.WORLDS`.
+    heldout_seconds
+        Held-out motion played after training with learning off, s (0: none).
 
     """
+    from sim_node.worlds import WORLDS
+
+    if world not in WORLDS:
+        raise ValueError(f'world must be one of {WORLDS}, got {world!r}')
+    if not (math.isfinite(heldout_seconds) and heldout_seconds >= 0):
+        raise ValueError(f'heldout_seconds must be finite and >= 0 s, got {heldout_seconds!r}')
     for p in priors:
         if p not in PRIORS:
             raise ValueError(f'priors must be a subset of {PRIORS}, got {list(priors)!r}')
@@ -172,55 +195,88 @@ def experiment_specs(quick: bool, priors: collections.abc.Sequence[str], period:
         n_ct = QUICK_CYCLES if quick else max(cycles_for(LEARN_SECONDS[p], period)
                                               for p in priors)
         specs.append(RunSpec('ct', 'ct', 'full', n_ct, tuple(
-            common + ['learner.learner=none', 'learner.prior=full'])))
+            common + ['learner.learner=none', 'learner.prior=full']), world, seed,
+            heldout_seconds))
     for p in priors:
         n_cyc = QUICK_CYCLES if quick else cycles_for(LEARN_SECONDS[p], period)
         for c in ('lwpr', 'spgp', 'sogp'):
             specs.append(RunSpec(f'{c}_{p}', c, p, n_cyc, tuple(
-                common + learner_sets[c] + [f'learner.prior={p}'])))
+                common + learner_sets[c] + [f'learner.prior={p}']), world, seed,
+                heldout_seconds))
     return specs
 
 
 # ----------------------------------------------------------------------------- closed loop
+def world_sets(world: str) -> list[str]:
+    """Return the ``node.key=value`` overrides that turn the default config into ``world``."""
+    from sim_node.worlds import world_overrides
+
+    return [f'{key}={_override_text(value)}' for key, value in world_overrides(world).items()]
+
+
+def _override_text(value: Any) -> str:
+    """Format a parameter value as ``--set`` parses it (YAML scalar or flow list)."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, list | tuple):
+        return '[' + ', '.join(_override_text(v) for v in value) + ']'
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
 def run_spec(spec: RunSpec, stream: TextIO | None = None) -> dict[str, Any]:
     """
     Run one closed-loop experiment; returns per-cycle RMS (deg) and joint-2 traces.
 
     The returned dict has ``per_cycle`` (C, 6) deg, ``q2_des`` / ``e2_first`` / ``e2_last``
     (joint 2 desired position and tracking error over the first and last cycle, rad, sampled
-    every 5 ms), ``wall_seconds``, ``samples_learned``, ``feedforward_missing`` and the
-    learner's final diagnostics.
+    every 5 ms), ``wall_seconds``, ``samples_learned``, ``feedforward_missing``, the learner's
+    final diagnostics and, with ``spec.heldout_seconds`` > 0, ``heldout_rms`` (6,) deg: the
+    RMS tracking error over the held-out motion played after training with learning off.
     """
     from sim_node.cli import load_run_config
     from sim_node.metrics import rms_per_cycle
     from sim_node.scenario import build_closed_loop
 
     stream = sys.stderr if stream is None else stream
-    config = load_run_config(None, list(spec.overrides))
+    config = load_run_config(None, world_sets(spec.world) + list(spec.overrides))
     loop = build_closed_loop(config)
     runner, ctrl = loop.runner, loop.controller
     traj = loop.trajectory
     per_cycle_steps = traj.n_samples
     n_steps = spec.n_cycles * per_cycle_steps
+    n_heldout = int(round(spec.heldout_seconds / (runner.step_ns * 1e-9)))
     err = np.empty((n_steps, JOINTS))
     started = time.perf_counter()
     next_report = 0.1
+    total = n_steps + n_heldout
     for k in range(n_steps):
         runner.step()
         err[k] = ctrl.last_error
-        if (k + 1) / n_steps >= next_report:
-            wall = time.perf_counter() - started
-            stream.write(f'  {spec.name:<13} {100 * (k + 1) / n_steps:3.0f} %  '
-                         f'{(k + 1) * 1e-3:6.1f} s simulated, {wall:6.1f} s wall\n')
-            stream.flush()
-            next_report += 0.1
+        if (k + 1) / total >= next_report:
+            next_report = _progress(stream, spec, k + 1, total, started, next_report)
+    heldout_rms = None
+    if n_heldout:
+        loop.begin_heldout(runner.now_ns)
+        sq = np.zeros(JOINTS)
+        for k in range(n_heldout):
+            runner.step()
+            sq += np.square(ctrl.last_error)
+            if (n_steps + k + 1) / total >= next_report:
+                next_report = _progress(stream, spec, n_steps + k + 1, total, started,
+                                        next_report)
+        heldout_rms = np.degrees(np.sqrt(sq / n_heldout))
     wall = time.perf_counter() - started
     t = np.arange(n_steps) * (runner.step_ns * 1e-9)
     cycles = rms_per_cycle(t, err, traj.period)
     dec = slice(0, per_cycle_steps, 5)
     lc = loop.learner
-    return {
+    out = {
         'name': spec.name,
+        'key': spec.key,
+        'world': spec.world,
+        'seed': spec.seed,
         'controller': spec.controller,
         'prior': spec.prior,
         'n_cycles': spec.n_cycles,
@@ -235,6 +291,20 @@ def run_spec(spec: RunSpec, stream: TextIO | None = None) -> dict[str, Any]:
         'feedforward_missing': ctrl.feedforward_missing,
         'learner_diagnostics': lc.diagnostics(),
     }
+    if heldout_rms is not None:
+        out['heldout_rms'] = heldout_rms
+        out['heldout_seconds'] = spec.heldout_seconds
+    return out
+
+
+def _progress(stream: TextIO, spec: RunSpec, done: int, total: int, started: float,
+              next_report: float) -> float:
+    """Print one progress line of a run; return the next fraction to report at."""
+    wall = time.perf_counter() - started
+    stream.write(f'  {spec.key:<30} {100 * done / total:3.0f} %  '
+                 f'{done * 1e-3:6.1f} s simulated, {wall:6.1f} s wall\n')
+    stream.flush()
+    return next_report + 0.1
 
 
 def _run_spec_quiet_blas(spec: RunSpec) -> dict[str, Any]:
@@ -246,33 +316,33 @@ def _run_spec_quiet_blas(spec: RunSpec) -> dict[str, Any]:
 
 def run_all(specs: collections.abc.Sequence[RunSpec], jobs: int,
             stream: TextIO) -> dict[str, dict[str, Any]]:
-    """Run ``specs`` in ``jobs`` processes (1: in this process); results by spec name."""
+    """Run ``specs`` in ``jobs`` processes (1: in this process); results by ``spec.key``."""
     if jobs < 1:
         raise ValueError(f'jobs must be >= 1, got {jobs!r}')
     results: dict[str, dict[str, Any]] = {}
     total = len(specs)
     if jobs == 1 or total <= 1:
         for i, spec in enumerate(specs):
-            stream.write(f'[{i + 1}/{total}] {spec.name}: {spec.n_cycles} cycles\n')
-            results[spec.name] = run_spec(spec, stream)
-            _report_done(results[spec.name], len(results), total, stream)
+            stream.write(f'[{i + 1}/{total}] {spec.key}: {spec.n_cycles} cycles\n')
+            results[spec.key] = run_spec(spec, stream)
+            _report_done(results[spec.key], len(results), total, stream)
         return results
     # Longest runs first so that the pool finishes together.
     order = sorted(specs, key=lambda s: -s.n_cycles * (3 if s.controller == 'lwpr' else 1))
     with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {}
         for spec in order:
-            stream.write(f'queued {spec.name}: {spec.n_cycles} cycles\n')
+            stream.write(f'queued {spec.key}: {spec.n_cycles} cycles\n')
             futures[pool.submit(_run_spec_quiet_blas, spec)] = spec
         for fut in concurrent.futures.as_completed(futures):
             res = fut.result()
-            results[res['name']] = res
+            results[res['key']] = res
             _report_done(res, len(results), total, stream)
     return results
 
 
 def _report_done(res: dict[str, Any], done: int, total: int, stream: TextIO) -> None:
-    pc, name, wall = res['per_cycle'], res['name'], res['wall_seconds']
+    pc, name, wall = res['per_cycle'], res['key'], res['wall_seconds']
     stream.write(f'[{done}/{total}] {name} done in {wall:.0f} s: '
                  f'avg RMS init {np.mean(pc[0]):.3f}°, last {np.mean(pc[-1]):.3f}°\n')
     stream.flush()
@@ -282,10 +352,12 @@ def _report_done(res: dict[str, Any], done: int, total: int, stream: TextIO) -> 
 def build_tables(results: dict[str, dict[str, Any]], priors: collections.abc.Sequence[str],
                  quick: bool, period: float) -> dict[str, list[dict[str, Any]]]:
     """
-    Rows of Tables I/II: controller, phase, our 6 joints + avg (deg), the paper's.
+    Rows of Tables I/II for one world and seed: controller, phase, our 6 joints + avg (deg).
 
-    The final row of a learner is its last cycle; the CT row uses the CT run's cycle with the
-    same index (CT does not learn, so its cycles differ only by the start transient).
+    ``results`` maps run names (``ct``, ``sogp_full``...) to :func:`run_spec` results.  The
+    final row of a learner is its last cycle; the CT row uses the CT run's cycle with the
+    same index (CT does not learn, so its cycles differ only by the start transient).  Runs
+    with a held-out motion add a row of phase ``heldout`` (learning off, after training).
     """
     tables: dict[str, list[dict[str, Any]]] = {}
     for p in priors:
@@ -308,6 +380,12 @@ def build_tables(results: dict[str, dict[str, Any]], priors: collections.abc.Seq
                     'controller': c, 'phase': phase, 'label': f'{LABELS[c]}, {label}',
                     'cycle': idx + 1, 'ours': vals + [float(np.mean(vals))],
                     'paper': paper,
+                })
+            if 'heldout_rms' in results[name]:
+                vals = np.asarray(results[name]['heldout_rms'], dtype=float).tolist()
+                rows.append({
+                    'controller': c, 'phase': 'heldout', 'label': f'{LABELS[c]}, held-out',
+                    'cycle': None, 'ours': vals + [float(np.mean(vals))], 'paper': None,
                 })
         tables[p] = rows
     return tables
@@ -334,37 +412,65 @@ def _fmt(v: float) -> str:
     return f'{v:.2f}' if v >= 0.095 else f'{v:.3f}'
 
 
-def tables_markdown(tables: dict[str, list[dict[str, Any]]], ratios: dict[str, Any],
-                    timing: dict[str, Any] | None, quick: bool) -> str:
-    """Markdown of Tables I/II (ours, paper in parentheses), the ratios and Fig. 7 numbers."""
+def _cell(row: dict[str, Any], j: int) -> str:
+    """One table cell: mean (± sd over seeds when there are several) (paper)."""
+    text = _fmt(row['ours'][j])
+    if row.get('n_seeds', 1) > 1:
+        text += f" ± {_fmt(row['ours_sd'][j])}"
+    paper = row['paper']
+    return text + (f' ({paper[j]:.2f})' if paper else '')
+
+
+WORLD_TITLES = {'realistic': 'Realistic world (default: quantised encoders, drive-computed '
+                             'velocity, actuator noise, 1 ms I/O latency, stick-slip friction, '
+                             'model error beyond masses)',
+                'ideal': 'Ideal world (exact sensors, no latency, smooth friction: the '
+                         'paper-like world)'}
+
+
+def tables_markdown(tables: dict[str, dict[str, list[dict[str, Any]]]],
+                    ratios: dict[str, dict[str, Any]], timing: dict[str, Any] | None,
+                    quick: bool, seeds: collections.abc.Sequence[int] = (0,)) -> str:
+    """
+    Markdown of Tables I/II per world (ours ± sd over seeds, paper in parentheses) and Fig. 7.
+
+    ``tables[world][prior]`` are rows from :func:`sim_node.seed_stats.aggregate_tables`;
+    ``ratios[world][prior]`` from :func:`summary_ratios`.
+    """
     titles = {'full': 'Table I: RMS tracking error with full knowledge (deg)',
               'gravity': 'Table II: RMS tracking error with partial knowledge '
                          '(gravity prior) (deg)'}
     lines = ['# Reproduced tables' + (" (--quick smoke run, not the paper's durations)"
                                       if quick else ''), '']
-    lines.append('Cells: ours (paper). Control law: computed torque '
-                 'τ = τ_ff + M̂(q)(Kp·e + Kd·ė) with τ_ff from the learner; the CT row uses '
-                 'the 10 %-wrong rigid-body model as τ_ff (the paper prints no CT numbers).')
+    lines.append('Cells: ours, mean ± sd over seeds ' + ', '.join(str(x) for x in seeds) +
+                 ' (paper). "× model": median over seeds of the row\'s average divided by the '
+                 'model alone (CT row) in the same phase; < 1 is better. Control law: computed '
+                 'torque τ = τ_ff + M̂(q)(Kp·e + Kd·ė) with τ_ff from the learner; the CT row '
+                 'uses the 10 %-wrong rigid-body model as τ_ff (the paper prints no CT '
+                 'numbers). Held-out rows: a different motion played after training with '
+                 'learning off.')
     lines.append('')
-    for p, rows in tables.items():
-        lines += [f'## {titles[p]}', '',
-                  '| controller | ' + ' | '.join(f'J{j + 1}' for j in range(JOINTS)) +
-                  ' | Avg |', '|---' * (JOINTS + 2) + '|']
-        for r in rows:
-            cells = []
-            for j, v in enumerate(r['ours']):
-                paper = r['paper']
-                cells.append(_fmt(v) + (f' ({paper[j]:.2f})' if paper else ''))
-            lines.append(f"| {r['label']} | " + ' | '.join(cells) + ' |')
-        lines.append('')
-        if p in ratios:
-            rt = ratios[p]
-            parts = [f"SOGP trained avg {rt['sogp_final_avg_deg']:.3f}°",
-                     f"/ paper's SOGP {rt['sogp_over_paper_sogp']:.2f}"]
-            for c in ('lwpr', 'spgp', 'ct'):
-                if f'sogp_over_{c}' in rt:
-                    parts.append(f"/ {LABELS[c]} {rt[f'sogp_over_{c}']:.2f}")
-            lines += ['Ratios: ' + ', '.join(parts), '']
+    for world, by_prior in tables.items():
+        lines += [f'## {WORLD_TITLES.get(world, world)}', '']
+        for p, rows in by_prior.items():
+            lines += [f'### {titles[p]}', '',
+                      '| controller | ' + ' | '.join(f'J{j + 1}' for j in range(JOINTS)) +
+                      ' | Avg | × model |', '|---' * (JOINTS + 3) + '|']
+            for r in rows:
+                cells = [_cell(r, j) for j in range(JOINTS + 1)]
+                ratio = r.get('ratio_to_model_median')
+                cells.append('–' if ratio is None or r['controller'] == 'ct'
+                             else f'{ratio:.2f}')
+                lines.append(f"| {r['label']} | " + ' | '.join(cells) + ' |')
+            lines.append('')
+            rt = ratios.get(world, {}).get(p)
+            if rt:
+                parts = [f"SOGP trained avg {rt['sogp_final_avg_deg']:.3f}°",
+                         f"/ paper's SOGP {rt['sogp_over_paper_sogp']:.2f}"]
+                for c in ('lwpr', 'spgp', 'ct'):
+                    if f'sogp_over_{c}' in rt:
+                        parts.append(f"/ {LABELS[c]} {rt[f'sogp_over_{c}']:.2f}")
+                lines += ['Ratios of the means: ' + ', '.join(parts), '']
     if timing:
         spgp_period = timing['spgp_retrain_period']
         lines += ['## Fig. 7: computation time vs training points processed', '',
@@ -395,18 +501,25 @@ def tables_markdown(tables: dict[str, list[dict[str, Any]]], ratios: dict[str, A
     return '\n'.join(lines) + '\n'
 
 
-def write_csv(path: pathlib.Path, tables: dict[str, list[dict[str, Any]]]) -> None:
-    """tables.csv: one row per (table, controller, phase, joint|avg) with ours and the paper's."""
+def write_csv(path: pathlib.Path, tables: dict[str, dict[str, list[dict[str, Any]]]]) -> None:
+    """
+    tables.csv: one row per (world, table, controller, phase, joint|avg).
+
+    Columns: mean over seeds, sd, number of seeds, the paper's value.
+    """
     with open(path, 'w', newline='') as fh:
         w = csv.writer(fh)
-        w.writerow(['table', 'controller', 'phase', 'cycle', 'joint', 'ours_deg', 'paper_deg'])
-        for p, rows in tables.items():
-            for r in rows:
-                for j, v in enumerate(r['ours']):
-                    joint = str(j + 1) if j < JOINTS else 'avg'
-                    paper = '' if r['paper'] is None else f"{r['paper'][j]:.2f}"
-                    w.writerow([p, r['controller'], r['phase'], r['cycle'], joint,
-                                f'{v:.4f}', paper])
+        w.writerow(['world', 'table', 'controller', 'phase', 'cycle', 'joint', 'ours_deg',
+                    'ours_sd_deg', 'n_seeds', 'paper_deg'])
+        for world, by_prior in tables.items():
+            for p, rows in by_prior.items():
+                for r in rows:
+                    sd = r.get('ours_sd', [0.0] * len(r['ours']))
+                    for j, v in enumerate(r['ours']):
+                        joint = str(j + 1) if j < JOINTS else 'avg'
+                        paper = '' if r['paper'] is None else f"{r['paper'][j]:.2f}"
+                        w.writerow([world, p, r['controller'], r['phase'], r['cycle'], joint,
+                                    f'{v:.4f}', f'{sd[j]:.4f}', r.get('n_seeds', 1), paper])
 
 
 # ----------------------------------------------------------------------------- figures
@@ -420,8 +533,13 @@ def _pyplot() -> Any:
 
 
 def tracking_figures(out: pathlib.Path, results: dict[str, dict[str, Any]],
-                     priors: collections.abc.Sequence[str]) -> list[str]:
-    """Figs. 3–6: joint-2 trajectory and tracking error per controller, init and final."""
+                     priors: collections.abc.Sequence[str], world: str = 'realistic',
+                     seed: int = 0) -> list[str]:
+    """
+    Figs. 3–6: joint-2 trajectory and tracking error per controller, init and final.
+
+    ``results`` are the runs of one world and seed by run name; file names end in ``_world``.
+    """
     plt = _pyplot()
     names = []
     numbers = {('full', 'init'): 3, ('full', 'final'): 4, ('gravity', 'init'): 5,
@@ -450,9 +568,10 @@ def tracking_figures(out: pathlib.Path, results: dict[str, dict[str, Any]],
             ax2.legend(fontsize=8, ncol=4)
             prior = 'full RBD prior' if p == 'full' else 'gravity prior'
             which = 'first cycle' if phase == 'init' else 'last cycle'
-            fig.suptitle(f'Fig. {numbers[(p, phase)]}: joint 2 tracking, {prior}, {which}')
+            fig.suptitle(f'Fig. {numbers[(p, phase)]}: joint 2 tracking, {prior}, {which} '
+                         f'({world} world, seed {seed})')
             fig.tight_layout()
-            fname = f'fig{numbers[(p, phase)]}_{phase}_{p}.png'
+            fname = f'fig{numbers[(p, phase)]}_{phase}_{p}_{world}.png'
             fig.savefig(out / fname, dpi=100)
             plt.close(fig)
             names.append(fname)
@@ -606,7 +725,10 @@ def timing_experiment(checkpoints: collections.abc.Sequence[int], spgp_retrain_p
 
 # ----------------------------------------------------------------------------- command
 def reproduce(out: str | os.PathLike[str], quick: bool = False,
-              only: collections.abc.Sequence[str] = ONLY_CHOICES, jobs: int = 2, seed: int = 0,
+              only: collections.abc.Sequence[str] = ONLY_CHOICES, jobs: int = 2,
+              seeds: collections.abc.Sequence[int] = DEFAULT_SEEDS,
+              worlds: collections.abc.Sequence[str] = DEFAULT_WORLDS,
+              heldout_seconds: float | None = None,
               stream: TextIO = sys.stderr,
               max_points: int | None = None) -> dict[str, Any]:
     """
@@ -619,11 +741,19 @@ def reproduce(out: str | os.PathLike[str], quick: bool = False,
     quick
         Smoke version (see module docstring).
     only
-        Any of 'full', 'gravity' (closed-loop tables) and 'timing' (Fig. 7).
+        Any of 'full', 'gravity' (closed-loop tables), 'timing' (Fig. 7) and 'targets' (the
+        realistic-world targets of :mod:`sim_node.targets`).
     jobs
         Parallel processes for the closed-loop runs (≥ 1).
-    seed
-        Seed shared by all runs.
+    seeds
+        Seeds of the model error, sensor noise and learner initialisation; every table cell is
+        the mean ± sd over them.
+    worlds
+        Worlds of the tables (any of :data:`sim_node.worlds.WORLDS`); the targets part always
+        uses its own (realistic, plus ideal for the no-regression check).
+    heldout_seconds
+        Held-out motion after training, s (None: ``QUICK_HELDOUT_S`` with ``quick``, else
+        ``HELDOUT_S``; 0: none).
     stream
         Progress output.
     max_points
@@ -634,6 +764,9 @@ def reproduce(out: str | os.PathLike[str], quick: bool = False,
     The report dictionary (also ``report.json``).
 
     """
+    from sim_node import seed_stats, targets
+    from sim_node.worlds import WORLDS
+
     if max_points is not None and (isinstance(max_points, bool) or max_points < 1):
         raise ValueError(f'max_points must be None or an integer >= 1, got {max_points!r}')
     for o in only:
@@ -641,16 +774,38 @@ def reproduce(out: str | os.PathLike[str], quick: bool = False,
             raise ValueError(f'only must name some of {ONLY_CHOICES}, got {list(only)!r}')
     if not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f'jobs must be an integer >= 1, got {jobs!r}')
+    seeds = [int(x) for x in seeds]
+    if not seeds or any(x < 0 for x in seeds) or len(set(seeds)) != len(seeds):
+        raise ValueError(f'seeds must be distinct integers >= 0, got {seeds!r}')
+    worlds = list(dict.fromkeys(worlds))
+    if not worlds or any(w not in WORLDS for w in worlds):
+        raise ValueError(f'worlds must name some of {WORLDS}, got {worlds!r}')
+    if heldout_seconds is None:
+        heldout_seconds = QUICK_HELDOUT_S if quick else HELDOUT_S
     outp = pathlib.Path(out)
     outp.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     period = _trajectory_period()
     priors = [p for p in PRIORS if p in only]
-    specs = experiment_specs(quick, priors, period, seed)
-    results = run_all(specs, jobs, stream) if specs else {}
-    tables = build_tables(results, priors, quick, period)
-    ratios = summary_ratios(tables)
-    figures = tracking_figures(outp, results, priors) if results else []
+    specs = [spec for world in worlds for seed in seeds
+             for spec in experiment_specs(quick, priors, period, seed, world, heldout_seconds)]
+    target_specs = targets.target_specs(seeds, period, quick) if 'targets' in only else []
+    results = run_all(specs + target_specs, jobs, stream) if specs or target_specs else {}
+    tables: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    ratios: dict[str, dict[str, Any]] = {}
+    figures: list[str] = []
+    for world in worlds if priors else []:
+        per_seed = []
+        for seed in seeds:
+            prefix = f'{world}/seed{seed}/'
+            runs = {k[len(prefix):]: v for k, v in results.items() if k.startswith(prefix)}
+            per_seed.append(build_tables(runs, priors, quick, period))
+            if seed == seeds[0]:
+                figures += tracking_figures(outp, runs, priors, world, seed)
+        tables[world] = {p: seed_stats.aggregate_tables([t[p] for t in per_seed])
+                         for p in priors}
+        ratios[world] = summary_ratios(tables[world])
+    target_report = targets.evaluate_targets(results, seeds, quick) if target_specs else None
     timing = None
     if 'timing' in only:
         stream.write('Fig. 7 timing (all learners in this process)\n')
@@ -659,24 +814,39 @@ def reproduce(out: str | os.PathLike[str], quick: bool = False,
                        if max_points is None or c <= max_points]
         if not checkpoints:
             raise ValueError(f'max_points = {max_points} leaves no Fig. 7 checkpoint')
-        timing = timing_experiment(checkpoints, spgp_period, stream, seed=seed)
+        timing = timing_experiment(checkpoints, spgp_period, stream, seed=seeds[0])
         figures.append(timing_figure(outp, timing))
-    md = tables_markdown(tables, ratios, timing, quick)
+    md = ''
+    if target_report is not None:
+        md += targets.targets_markdown(target_report) + '\n'
+    md += tables_markdown(tables, ratios, timing, quick, seeds)
     (outp / 'tables.md').write_text(md)
     write_csv(outp / 'tables.csv', tables)
     report = {
-        'quick': quick, 'only': list(only), 'seed': seed, 'jobs': jobs,
+        'quick': quick, 'only': list(only), 'seeds': seeds, 'worlds': worlds, 'jobs': jobs,
+        'heldout_seconds': heldout_seconds,
         'trajectory_period_s': period, 'lwpr_update_rate_hz': LWPR_RATE_HZ,
         'gp_update_rate_hz': GP_RATE_HZ, 'tables': tables, 'ratios': ratios,
+        'targets': target_report,
         'paper_tables': {p: {f'{c}/{ph}': v for (c, ph), v in t.items()}
                          for p, t in PAPER_TABLES.items()},
         'runs': results, 'timing': timing, 'figures': figures,
         'wall_seconds': time.perf_counter() - started,
+        'machine': _machine(),
         'source': _source_revision(),
     }
     write_json(outp / 'report.json', report, indent=1, sort_keys=False)
     stream.write(md)
     return report
+
+
+def _machine() -> dict[str, Any]:
+    """Describe the machine the numbers were measured on: CPU count, platform, Python."""
+    import platform
+
+    return {'cpus': os.cpu_count(), 'platform': platform.platform(),
+            'processor': platform.processor() or platform.machine(),
+            'python': platform.python_version()}
 
 
 def _source_revision() -> dict[str, Any]:
@@ -715,9 +885,13 @@ def _cmd(args: argparse.Namespace) -> int:
     only: list[str] = []
     for item in args.only or list(ONLY_CHOICES):
         only += [s for s in item.split(',') if s]
+    seeds = args.seeds if args.seeds is not None else (
+        [args.seed] if args.seed is not None else (
+            [0] if args.quick else list(DEFAULT_SEEDS)))
     try:
-        reproduce(args.out, quick=args.quick, only=only, jobs=args.jobs, seed=args.seed,
-                  max_points=args.max_points)
+        reproduce(args.out, quick=args.quick, only=only, jobs=args.jobs, seeds=seeds,
+                  worlds=args.worlds or list(DEFAULT_WORLDS),
+                  heldout_seconds=args.heldout, max_points=args.max_points)
     except ValueError as err:
         print(f'invdyn reproduce: {err}', file=sys.stderr)
         return 2
@@ -728,26 +902,38 @@ def _cmd(args: argparse.Namespace) -> int:
 def add_reproduce(sub: argparse._SubParsersAction) -> None:
     """Register the ``reproduce`` subcommand on the ``invdyn`` subparsers."""
     p = sub.add_parser(
-        'reproduce', help="rerun the paper's experiments: Tables I/II, Figs. 3–7",
+        'reproduce', help="rerun the paper's experiments: Tables I/II, Figs. 3–7, targets",
         description='Closed-loop runs of computed torque, LWPR, SPGP and SOGP with the full '
-                    'and the gravity-only prior (Tables I, II; Figs. 3–6) and the computation '
-                    'time vs training points (Fig. 7). Writes tables.md, tables.csv, '
-                    'report.json and PNGs to --out.',
-        epilog='examples:\n  invdyn reproduce --out runs/reproduce        # full, ~20 min\n'
-               '  invdyn reproduce --quick --out /tmp/smoke     # smoke version, ~1 min\n'
-               '  invdyn reproduce --only full timing\n',
+                    'and the gravity-only prior (Tables I, II; Figs. 3–6) in the realistic and '
+                    'the ideal world over several seeds, with a held-out motion after '
+                    'training; the computation time vs training points (Fig. 7); and the '
+                    'realistic-world targets (SOGP against the model alone). Writes tables.md, '
+                    'tables.csv, report.json and PNGs to --out.',
+        epilog='examples:\n  invdyn reproduce --out runs/reproduce --jobs 2   # everything, '
+               'hours on 2 cores\n'
+               '  invdyn reproduce --quick --out /tmp/smoke     # smoke version, ~2 min\n'
+               '  invdyn reproduce --only targets --seeds 0 1 2 3 4\n'
+               '  invdyn reproduce --only full --worlds ideal --seeds 0\n',
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument('--quick', action='store_true',
                    help=f'smoke version: {QUICK_CYCLES} cycles per run, SPGP retrained every '
                         f'{QUICK_SPGP_PERIOD} samples, Fig. 7 up to {QUICK_CHECKPOINTS[-1]} '
-                        'points')
+                        'points, seed 0 only unless --seeds')
     p.add_argument('--out', default='runs/reproduce', help='output folder '
                    '(default runs/reproduce)')
     parts = ', '.join(ONLY_CHOICES)
     p.add_argument('--only', nargs='+', metavar='PART',
                    help=f'run only these parts, any of {parts} (default all)')
     p.add_argument('--jobs', type=int, default=2, help='parallel closed-loop runs (default 2)')
-    p.add_argument('--seed', type=int, default=0, help='seed shared by all runs (default 0)')
+    p.add_argument('--seeds', type=int, nargs='+', metavar='N',
+                   help='seeds of model error, noise and learner; cells are mean ± sd over '
+                        f'them (default {" ".join(map(str, DEFAULT_SEEDS))}; --quick: 0)')
+    p.add_argument('--seed', type=int, default=None, help='one seed (same as --seeds N)')
+    p.add_argument('--worlds', nargs='+', metavar='WORLD',
+                   help=f'worlds of the tables (default {" ".join(DEFAULT_WORLDS)})')
+    p.add_argument('--heldout', type=float, default=None, metavar='S',
+                   help=f'held-out motion after training, s (default {HELDOUT_S}; --quick '
+                        f'{QUICK_HELDOUT_S}; 0 = none)')
     p.add_argument('--max-points', type=int, default=None, metavar='N',
                    help='Fig. 7: stop at the last checkpoint <= N points (default: all, '
                         'up to 100 000; LWPR and SPGP take minutes per 10 000 points)')

@@ -90,6 +90,26 @@ def test_specs_share_inputs_and_validate() -> None:
             'ct' if s.controller == 'ct' else s.prior]
     with pytest.raises(ValueError, match='priors'):
         rp.experiment_specs(True, ['bogus'], PERIOD)
+    with pytest.raises(ValueError, match='world'):
+        rp.experiment_specs(True, ['full'], PERIOD, world='moon')
+    keys = {s.key for w in ('realistic', 'ideal')
+            for s in rp.experiment_specs(True, ['full'], PERIOD, seed=1, world=w)}
+    assert len(keys) == 8 and 'ideal/seed1/sogp_full' in keys
+
+
+def test_world_sets_round_trip() -> None:
+    """The world overrides, formatted for --set, load back to the world's values."""
+    from sim_node.worlds import world_overrides
+
+    for world in ('realistic', 'ideal'):
+        cfg = load_run_config(None, rp.world_sets(world))
+        for key, value in world_overrides(world).items():
+            node, name = key.split('.', 1)
+            got = cfg[node][name]
+            if isinstance(value, float):
+                assert got == pytest.approx(value), key
+            else:
+                assert got == value, key
 
 
 def test_cli_rejects_unknown_part(tmp_path: Path) -> None:
@@ -100,17 +120,18 @@ def test_cli_rejects_unknown_part(tmp_path: Path) -> None:
 
 @pytest.fixture(scope='module')
 def quick(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
-    """Run ``invdyn reproduce --quick --only full timing`` once (CLI path, 2 processes)."""
+    """Run ``invdyn reproduce --quick --only full timing`` once, both worlds (CLI, 2 jobs)."""
     out = tmp_path_factory.mktemp('reproduce')
     code = main(['reproduce', '--quick', '--only', 'full', 'timing', '--jobs', '2',
-                 '--out', str(out)])
+                 '--worlds', 'ideal', 'realistic', '--out', str(out)])
     assert code == 0
     report = json.loads((out / 'report.json').read_text())
     return out, report
 
 
-def _row(report: dict[str, Any], controller: str, phase: str) -> list[float]:
-    for r in report['tables']['full']:
+def _row(report: dict[str, Any], controller: str, phase: str,
+         world: str = 'ideal') -> list[float]:
+    for r in report['tables'][world]['full']:
         if r['controller'] == controller and r['phase'] == phase:
             return r['ours']
     raise AssertionError(f'no row {controller}/{phase}')
@@ -119,28 +140,35 @@ def _row(report: dict[str, Any], controller: str, phase: str) -> list[float]:
 def test_quick_outputs_consistent(quick: tuple[Path, dict[str, Any]]) -> None:
     """Files exist; table rows are the runs' per-cycle RMS; CSV matches; paper numbers beside."""
     out, report = quick
-    for name in ('tables.md', 'tables.csv', 'fig3_init_full.png', 'fig4_final_full.png',
-                 'fig7_timing.png'):
+    for name in ('tables.md', 'tables.csv', 'fig3_init_full_ideal.png',
+                 'fig4_final_full_realistic.png', 'fig7_timing.png'):
         assert (out / name).stat().st_size > 0, name
     runs = report['runs']
-    assert set(runs) == {'ct', 'lwpr_full', 'spgp_full', 'sogp_full'}
-    for c in ('lwpr', 'spgp', 'sogp'):
-        pc = np.asarray(runs[f'{c}_full']['per_cycle'])
-        assert pc.shape == (rp.QUICK_CYCLES, 6)
-        init, final = _row(report, c, 'init'), _row(report, c, 'final')
-        np.testing.assert_allclose(init[:6], pc[0])
-        np.testing.assert_allclose(final[:6], pc[-1])
-        assert init[6] == pytest.approx(np.mean(pc[0]))
-        assert runs[f'{c}_full']['samples_learned'] > 0
+    assert set(runs) == {f'{w}/seed0/{n}' for w in ('ideal', 'realistic')
+                         for n in ('ct', 'lwpr_full', 'spgp_full', 'sogp_full')}
+    for world in ('ideal', 'realistic'):
+        for c in ('ct', 'lwpr', 'spgp', 'sogp'):
+            run = runs[f'{world}/seed0/' + ('ct' if c == 'ct' else f'{c}_full')]
+            pc = np.asarray(run['per_cycle'])
+            assert pc.shape == (rp.QUICK_CYCLES, 6)
+            init, final = _row(report, c, 'init', world), _row(report, c, 'final', world)
+            np.testing.assert_allclose(init[:6], pc[0])
+            np.testing.assert_allclose(final[:6], pc[-1])
+            assert init[6] == pytest.approx(np.mean(pc[0]))
+            held = _row(report, c, 'heldout', world)
+            np.testing.assert_allclose(held[:6], run['heldout_rms'])
+            assert c == 'ct' or run['samples_learned'] > 0
     with open(out / 'tables.csv') as fh:
         rows = list(csv.DictReader(fh))
     sogp_final_avg = [r for r in rows if r['controller'] == 'sogp' and r['phase'] == 'final'
-                      and r['joint'] == 'avg']
+                      and r['joint'] == 'avg' and r['world'] == 'ideal']
     assert float(sogp_final_avg[0]['ours_deg']) == pytest.approx(
         _row(report, 'sogp', 'final')[6], abs=1e-4)
     assert sogp_final_avg[0]['paper_deg'] == '0.56'  # Table I, SOGP 90 s average
+    assert sogp_final_avg[0]['n_seeds'] == '1'
     md = (out / 'tables.md').read_text()
-    assert 'Table I' in md and '(0.56)' in md
+    assert 'Table I' in md and '(0.56)' in md and 'Realistic world' in md
+    assert report['machine']['cpus'] >= 1
 
 
 def test_quick_init_close_to_computed_torque(quick: tuple[Path, dict[str, Any]]) -> None:
