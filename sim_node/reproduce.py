@@ -207,24 +207,6 @@ def experiment_specs(quick: bool, priors: collections.abc.Sequence[str], period:
 
 
 # ----------------------------------------------------------------------------- closed loop
-def world_sets(world: str) -> list[str]:
-    """Return the ``node.key=value`` overrides that turn the default config into ``world``."""
-    from sim_node.worlds import world_overrides
-
-    return [f'{key}={_override_text(value)}' for key, value in world_overrides(world).items()]
-
-
-def _override_text(value: Any) -> str:
-    """Format a parameter value as ``--set`` parses it (YAML scalar or flow list)."""
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, list | tuple):
-        return '[' + ', '.join(_override_text(v) for v in value) + ']'
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
 def run_spec(spec: RunSpec, stream: TextIO | None = None) -> dict[str, Any]:
     """
     Run one closed-loop experiment; returns per-cycle RMS (deg) and joint-2 traces.
@@ -238,9 +220,10 @@ def run_spec(spec: RunSpec, stream: TextIO | None = None) -> dict[str, Any]:
     from sim_node.cli import load_run_config
     from sim_node.metrics import rms_per_cycle
     from sim_node.scenario import build_closed_loop
+    from sim_node.worlds import override_strings
 
     stream = sys.stderr if stream is None else stream
-    config = load_run_config(None, world_sets(spec.world) + list(spec.overrides))
+    config = load_run_config(None, override_strings(spec.world) + list(spec.overrides))
     loop = build_closed_loop(config)
     runner, ctrl = loop.runner, loop.controller
     traj = loop.trajectory
@@ -258,7 +241,7 @@ def run_spec(spec: RunSpec, stream: TextIO | None = None) -> dict[str, Any]:
             next_report = _progress(stream, spec, k + 1, total, started, next_report)
     heldout_rms = None
     if n_heldout:
-        loop.begin_heldout(runner.now_ns)
+        loop.begin_heldout(runner.now_ns, spec.heldout_seconds, seed=spec.seed)
         sq = np.zeros(JOINTS)
         for k in range(n_heldout):
             runner.step()

@@ -97,21 +97,6 @@ def test_specs_share_inputs_and_validate() -> None:
     assert len(keys) == 8 and 'ideal/seed1/sogp_full' in keys
 
 
-def test_world_sets_round_trip() -> None:
-    """The world overrides, formatted for --set, load back to the world's values."""
-    from sim_node.worlds import world_overrides
-
-    for world in ('realistic', 'ideal'):
-        cfg = load_run_config(None, rp.world_sets(world))
-        for key, value in world_overrides(world).items():
-            node, name = key.split('.', 1)
-            got = cfg[node][name]
-            if isinstance(value, float):
-                assert got == pytest.approx(value), key
-            else:
-                assert got == value, key
-
-
 def test_cli_rejects_unknown_part(tmp_path: Path) -> None:
     """An unknown --only part is an error (exit code 2) naming the accepted parts."""
     assert main(['reproduce', '--quick', '--only', 'nope', '--out', str(tmp_path)]) == 2

@@ -59,12 +59,12 @@ def _runs(seeds: list[int], model: float, sogp: float, heldout_gain: float) -> d
 def test_specs_cover_seeds_controls_and_worlds() -> None:
     """Per seed: 2 laws x (model, SOGP) + gravity + ideal; their configs load."""
     from sim_node.cli import load_run_config
-    from sim_node.reproduce import world_sets
+    from sim_node.worlds import override_strings
 
     specs = targets.target_specs([0, 3], PERIOD)
     assert len(specs) == 12 and len({s.key for s in specs}) == 12
     for s in specs:
-        cfg = load_run_config(None, world_sets(s.world) + list(s.overrides))
+        cfg = load_run_config(None, override_strings(s.world) + list(s.overrides))
         assert cfg['learner']['model_seed'] == cfg['puma_sim']['seed'] == s.seed
         assert s.n_cycles == (25 if s.prior == 'gravity' else 15)
         assert (s.heldout_seconds > 0) == (s.world == 'realistic' and s.prior == 'full')
