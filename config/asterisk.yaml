@@ -6,11 +6,30 @@ puma_sim:
     joint_names: ["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6"]  # joint names
     rate_hz: 1000.0  # [Hz] plant step rate (1/dt)
     substeps: 2  # semi-implicit Euler substeps per step
-    friction: true  # simulate Coulomb + viscous joint friction
-    coulomb_velocity_scale: 0.05  # [rad/s] tanh smoothing scale of Coulomb friction
+    friction: true  # simulate joint friction
+    friction_model: "stick_slip"  # plant friction law: stick_slip (Coulomb + stiction + Stribeck + viscous, exact sign law) or smooth (the tanh-smoothed viscous + Coulomb of the prior)
+    coulomb_velocity_scale: 0.05  # [rad/s] tanh smoothing scale of Coulomb friction (smooth model; also the prior)
+    stiction_ratio: 1.3  # breakaway over Coulomb level Ts/Tc (stick_slip)
+    stribeck_velocity: 0.02  # [rad/s] Stribeck velocity v_s of the drop from Ts to Tc (stick_slip)
+    coulomb_scale: [1.25, 0.8, 1.2, 0.75, 1.3, 0.8]  # plant Coulomb levels relative to RTB's (the prior's) per joint
+    viscous_scale: [0.75, 1.3, 0.8, 1.25, 0.7, 1.2]  # plant viscous coefficients relative to RTB's per joint
+    payload_mass: 0.0  # [kg] tool payload mass at payload_com (unknown to the a-priori model); 0 = none
+    payload_com: [0.0, 0.0, 0.05]  # [m] payload centre of mass in the flange frame (tool0)
+    encoder_counts: 1000.0  # [counts/rev] encoder counts per motor revolution: positions are quantised to 2π/(counts·|G_j|) rad; 0 = exact
+    velocity_source: "drive"  # measured velocity: drive (backward difference of the counts, low-passed) or true (the exact state)
+    velocity_cutoff_hz: 150.0  # [Hz] cutoff of the drive's first-order velocity low-pass; 0 = raw difference
     position_noise: 0.0  # [rad] std of measured-position noise
     velocity_noise: 0.0  # [rad/s] std of measured-velocity noise
-    seed: 0  # seed of the sensor noise
+    torque_noise: [0.488, 0.932, 0.447, 0.121, 0.1005, 0.1065]  # [N·m] std of the white actuator torque noise per step
+    torque_ripple: [0.488, 0.932, 0.447, 0.121, 0.1005, 0.1065]  # [N·m] amplitude of the position-dependent torque ripple A·sin(k·G·q + φ)
+    ripple_cycles: 12.0  # [1/rev] ripple periods k per motor revolution
+    effort_source: "commanded"  # effort in /joint_states: commanded (the setpoint applied over the step, after latency and clamp), measured (applied torque + effort_noise) or applied (the true applied torque, ideal world)
+    effort_noise: [0.488, 0.932, 0.447, 0.121, 0.1005, 0.1065]  # [N·m] std of the drive's torque measurement noise (effort_source measured)
+    measurement_latency: 0.001  # [s] /joint_states published at t carries the measurement of t − latency (a multiple of 1/rate_hz)
+    command_latency: 0.001  # [s] a command received at t acts from t + latency (a multiple of 1/rate_hz)
+    stamp_jitter: 0.0  # [s] std of the /joint_states stamp error (clipped to ±0.45 step)
+    drop_probability: 0.0  # probability that a /joint_states message is dropped
+    seed: 0  # seed of all plant randomness (sensor, actuator, ripple phase, timing)
     start_on_trajectory: true  # start at rest at the first point of the controller's desired trajectory (else at initial_position)
     initial_position: [0.0, 0.7853981633974483, -3.141592653589793, 0.0, 0.7853981633974483, 0.0]  # [rad] initial joint positions (at rest) when start_on_trajectory is false
     command_timeout: 0.05  # [s] apply zero torque when no command arrived for this long
@@ -34,6 +53,7 @@ controller:
       period: 10.0  # [s] period of the sum-of-sines trajectory
       seed: 0  # seed of the sum-of-sines trajectory
     model_error: 0.1  # relative error of the a-priori model used for M̂(q)
+    model_error_scope: "full"  # what the a-priori model gets wrong: full (masses, inertias, friction, motor inertias, centres of mass) or paper (masses, inertias, friction)
     model_seed: 0  # seed of the a-priori model error
 learner:
   ros__parameters:
@@ -42,9 +62,10 @@ learner:
     prior: "full"  # prior mean: full rigid-body inverse dynamics, gravity only, or zero
     prior_friction: true  # add the a-priori friction model to the full prior (simulation only)
     urdf_path: ""  # URDF of the robot for the rigid-body prior; empty = the shipped a-priori Puma 560 (config/puma560_apriori.urdf) in the ROS node, the same model built in code (with asymmetric Coulomb friction) in the runner
-    prior_armature: [0.784029968642, 2.324814845, 0.576873331938, 0.19079062612368, 0.170706291657, 0.194064505668]  # [kg·m²] motor inertia G²·Jm added to the URDF prior (URDF has no field for it); empty = none
+    prior_armature: [0.8135795454940444, 2.336603666055297, 0.6269509577891532, 0.19438893848473643, 0.1613911085740623, 0.20520762389218222]  # [kg·m²] motor inertia G²·Jm added to the URDF prior (URDF has no field for it; default: that of the shipped a-priori model); empty = none
     prior_coulomb_velocity_scale: 0.05  # [rad/s] tanh scale of the Coulomb friction in the URDF prior
     model_error: 0.1  # relative error of the a-priori inertial and friction parameters (simulation only)
+    model_error_scope: "full"  # what the a-priori model gets wrong: full (masses, inertias, friction, motor inertias, centres of mass) or paper (masses, inertias, friction); simulation only
     model_seed: 0  # seed of the a-priori model error
     update_rate_hz: 100.0  # [Hz] learner tick rate
     acceleration_half_window: 5  # [samples] half window h of the acceleration estimator (samples are h ms old)
@@ -77,3 +98,5 @@ invdyn:
     record: true  # record all topics to run.mcap
     plots: true  # write PNG plots
     progress: true  # show a progress bar
+    heldout_duration: 0.0  # [s] after the run, play the held-out motion (smooth random joint motion) with learning off for this long, from the next cycle boundary; 0 = off
+    heldout_seed: 0  # seed of the held-out motion

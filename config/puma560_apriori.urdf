@@ -12,7 +12,7 @@
     <limit lower="-2.792526803190927" upper="2.792526803190927" effort="97.6" velocity="1.92"/>
     <dynamics damping="5.2691838077722535" friction="25.64112985681445"/>
   </joint>
-  <!-- joint_1: motor inertia Jm = 0.0002 kg m^2, G = -62.6111, armature G^2 Jm = 0.784029968642 kg m^2; Tc+ = 0.3568056832067538, Tc- = -0.46225451081042374 N m (motor side) -->
+  <!-- joint_1: motor inertia Jm = 0.00020753786922283763 kg m^2, G = -62.6111, armature G^2 Jm = 0.8135795454940444 kg m^2; Tc+ = 0.3568056832067538, Tc- = -0.46225451081042374 N m (motor side) -->
   <link name="link_1">
     <inertial>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
@@ -28,10 +28,10 @@
     <limit lower="-0.7853981633974483" upper="3.9269908169872414" effort="186.4" velocity="1.51"/>
     <dynamics damping="9.932768380508124" friction="11.012082765462857"/>
   </joint>
-  <!-- joint_2: motor inertia Jm = 0.0002 kg m^2, G = 107.815, armature G^2 Jm = 2.324814845 kg m^2; Tc+ = 0.12709934978492865, Tc- = -0.0771780284177863 N m (motor side) -->
+  <!-- joint_2: motor inertia Jm = 0.00020101417289902903 kg m^2, G = 107.815, armature G^2 Jm = 2.336603666055297 kg m^2; Tc+ = 0.12709934978492865, Tc- = -0.0771780284177863 N m (motor side) -->
   <link name="link_2">
     <inertial>
-      <origin xyz="0.068 0.006 0.2275" rpy="0 0 0"/>
+      <origin xyz="0.05806252675225232 0.005258209665132024 0.24789715003279816" rpy="0 0 0"/>
       <mass value="18.83638940892647"/>
       <inertia ixx="0.13277253016994667" ixy="0" ixz="0" iyy="0.5351754293004005" iyz="0" izz="0.550495336627702"/>
     </inertial>
@@ -44,10 +44,10 @@
     <limit lower="-3.9269908169872414" upper="0.7853981633974483" effort="89.4" velocity="2.4"/>
     <dynamics damping="4.264950244692067" friction="6.163050977353272"/>
   </joint>
-  <!-- joint_3: motor inertia Jm = 0.0002 kg m^2, G = -53.7063, armature G^2 Jm = 0.576873331938 kg m^2; Tc+ = 0.11968665918806426, Tc- = -0.10982276437502882 N m (motor side) -->
+  <!-- joint_3: motor inertia Jm = 0.00021736174063824998 kg m^2, G = -53.7063, armature G^2 Jm = 0.6269509577891532 kg m^2; Tc+ = 0.11968665918806426, Tc- = -0.10982276437502882 N m (motor side) -->
   <link name="link_3">
     <inertial>
-      <origin xyz="0 0.07 0.16415" rpy="-1.5707963267948966 0 0"/>
+      <origin xyz="-0.005265099635016004 0.06340475580060062 0.16150162472045665" rpy="-1.5707963267948966 0 0"/>
       <mass value="5.103219411956671"/>
       <inertia ixx="0.05943614820224596" ixy="0" ixz="0" iyy="0.07744710220292654" iyz="0" izz="0.01125684625042537"/>
     </inertial>
@@ -60,10 +60,10 @@
     <limit lower="-1.9198621771937625" upper="2.9670597283903604" effort="24.2" velocity="5.34"/>
     <dynamics damping="0.41505869240374427" friction="1.041319921494622"/>
   </joint>
-  <!-- joint_4: motor inertia Jm = 3.3e-05 kg m^2, G = 76.0364, armature G^2 Jm = 0.19079062612368 kg m^2; Tc+ = 0.010751354634803742, Tc- = -0.016638682807648086 N m (motor side) -->
+  <!-- joint_4: motor inertia Jm = 3.3622380199318e-05 kg m^2, G = 76.0364, armature G^2 Jm = 0.19438893848473643 kg m^2; Tc+ = 0.010751354634803742, Tc- = -0.016638682807648086 N m (motor side) -->
   <link name="link_4">
     <inertial>
-      <origin xyz="0 1.1634144591899855e-18 0.45080000000000003" rpy="1.5707963267948966 0 0"/>
+      <origin xyz="-0.002505959501758851 -0.006033802919166549 0.4491243849163131" rpy="1.5707963267948966 0 0"/>
       <mass value="0.7668075217788196"/>
       <inertia ixx="0.0019307444120459593" ixy="0" ixz="0" iyy="0.0013944265198109706" iyz="0" izz="0.0019307444120459593"/>
     </inertial>
@@ -76,10 +76,10 @@
     <limit lower="-1.7453292519943295" upper="1.7453292519943295" effort="20.1" velocity="5.09"/>
     <dynamics damping="0.4418640040065257" friction="0.8762814871000703"/>
   </joint>
-  <!-- joint_5: motor inertia Jm = 3.3e-05 kg m^2, G = 71.923, armature G^2 Jm = 0.17070629165700002 kg m^2; Tc+ = 0.00953259497543551, Tc- = -0.014834616823295638 N m (motor side) -->
+  <!-- joint_5: motor inertia Jm = 3.119924011732031e-05 kg m^2, G = 71.923, armature G^2 Jm = 0.1613911085740623 kg m^2; Tc+ = 0.00953259497543551, Tc- = -0.014834616823295638 N m (motor side) -->
   <link name="link_5">
     <inertial>
-      <origin xyz="0 0 0" rpy="-1.5707963267948966 0 0"/>
+      <origin xyz="0.001336152184705811 0.0036080323620574116 0.004511987098110483" rpy="-1.5707963267948966 0 0"/>
       <mass value="0.3079257376378915"/>
       <inertia ixx="0.00027745699658997383" ixy="0" ixz="0" iyy="0.00036994266211996514" iyz="0" izz="0.00027745699658997383"/>
     </inertial>
@@ -92,10 +92,10 @@
     <limit lower="-4.642575810304916" upper="4.642575810304916" effort="21.3" velocity="5.74"/>
     <dynamics damping="0.23657834269388148" friction="0.5721892812211347"/>
   </joint>
-  <!-- joint_6: motor inertia Jm = 3.3e-05 kg m^2, G = 76.686, armature G^2 Jm = 0.19406450566800004 kg m^2; Tc+ = 0.004106949251708711, Tc- = -0.010815964480162414 N m (motor side) -->
+  <!-- joint_6: motor inertia Jm = 3.4894848829425316e-05 kg m^2, G = 76.686, armature G^2 Jm = 0.20520762389218222 kg m^2; Tc+ = 0.004106949251708711, Tc- = -0.010815964480162414 N m (motor side) -->
   <link name="link_6">
     <inertial>
-      <origin xyz="0 0 0.032" rpy="0 0 0"/>
+      <origin xyz="-0.0032038600096739814 0.004628017471238668 0.026573597829355096" rpy="0 0 0"/>
       <mass value="0.0879061959767139"/>
       <inertia ixx="0.00016491629807367631" ixy="0" ixz="0" iyy="0.00016491629807367631" iyz="0" izz="4.3977679486313694e-05"/>
     </inertial>

@@ -50,6 +50,12 @@ DEFAULT_JOINT_NAMES = [f'joint_{i + 1}' for i in range(6)]
 #: Link-side motor inertia G²·Jm of the Puma 560 (Robotics Toolbox Jm and G), kg·m².
 PUMA_ARMATURE = [0.784029968642, 2.324814845, 0.576873331938, 0.19079062612368,
                  0.170706291657, 0.194064505668]
+#: The same of the shipped a-priori model (config/puma560_apriori.urdf: seed 0, 10 % error on
+#: everything including Jm), kg·m²; test_prior_parity checks it against sim_node.
+APRIORI_ARMATURE = [0.8135795454940444, 2.336603666055297, 0.6269509577891532,
+                    0.19438893848473643, 0.1613911085740623, 0.20520762389218222]
+#: what the simulated a-priori model gets wrong (sim_node.puma560.MODEL_ERROR_SCOPES)
+MODEL_ERROR_SCOPES = ('full', 'paper')
 
 LEARNER_SCHEMA = ParamSchema(
     'learner',
@@ -65,14 +71,18 @@ LEARNER_SCHEMA = ParamSchema(
                   'URDF of the robot for the rigid-body prior; empty = the shipped a-priori '
                   'Puma 560 (config/puma560_apriori.urdf) in the ROS node, the same model '
                   'built in code (with asymmetric Coulomb friction) in the runner'),
-        ParamSpec('prior_armature', 'list[float]', PUMA_ARMATURE, 'kg·m²',
-                  'motor inertia G²·Jm added to the URDF prior (URDF has no field for it); '
-                  'empty = none'),
+        ParamSpec('prior_armature', 'list[float]', APRIORI_ARMATURE, 'kg·m²',
+                  'motor inertia G²·Jm added to the URDF prior (URDF has no field for it; '
+                  'default: that of the shipped a-priori model); empty = none'),
         ParamSpec('prior_coulomb_velocity_scale', float, 0.05, 'rad/s',
                   'tanh scale of the Coulomb friction in the URDF prior', '>0'),
         ParamSpec('model_error', float, 0.1, '',
                   'relative error of the a-priori inertial and friction parameters '
                   '(simulation only)', '[0, 1)'),
+        ParamSpec('model_error_scope', str, 'full', '',
+                  'what the a-priori model gets wrong: full (masses, inertias, friction, motor '
+                  'inertias, centres of mass) or paper (masses, inertias, friction); '
+                  'simulation only', MODEL_ERROR_SCOPES),
         ParamSpec('model_seed', int, 0, '', 'seed of the a-priori model error', '>=0'),
         ParamSpec('update_rate_hz', float, 100.0, 'Hz', 'learner tick rate', '>0'),
         ParamSpec('acceleration_half_window', int, 5, 'samples',

@@ -45,6 +45,7 @@ RUN_EXAMPLES = """\
 examples:
   invdyn run                                   # defaults: SOGP, full prior, PD+feedforward, 64 s
   invdyn run --learner none                    # the rigid-body-model baseline
+  invdyn run --world ideal                     # the exact, paper-like world
   invdyn run --prior gravity --duration 150
   invdyn run --control computed_torque --set learner.sogp.max_basis=50
   invdyn run --config config/asterisk.yaml --out runs/exp1
@@ -70,6 +71,10 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                    help='controller.control (default pd_feedforward)')
     p.add_argument('--seed', type=int, help='seed of the a-priori model error and sensor '
                    'noise (sets learner/controller model_seed and puma_sim.seed)')
+    p.add_argument('--world', choices=('realistic', 'ideal'), default='realistic',
+                   help='simulated world (default realistic: encoders, drive velocity, '
+                   'latency, torque noise, stick-slip friction, full model error; ideal: the '
+                   'exact, paper-like world). Applied on top of --config; --set wins')
     p.add_argument('--out', default='runs/latest', help='output folder (default runs/latest)')
     p.add_argument('--set', action='append', default=[], metavar='NODE.KEY=VALUE',
                    help='override a parameter, e.g. --set learner.update_rate_hz=50 '
@@ -97,8 +102,15 @@ def load_run_config(path: str | None, overrides: Sequence[str]) -> object:
     return config
 
 
+def world_override_strings(world: str) -> list[str]:
+    """Return the ``--set`` strings of world ``world`` (see sim_node.worlds)."""
+    from sim_node.worlds import override_strings
+
+    return override_strings(world)
+
+
 def _run(args: argparse.Namespace) -> int:
-    overrides = list(args.set)
+    overrides = world_override_strings(args.world) + list(args.set)
     if args.duration is not None:
         overrides.append(f'invdyn.duration={args.duration!r}')
     if args.learner:

@@ -138,6 +138,8 @@ class ControllerComponent:
             raise ValueError(f'trajectory grid step {grid_dt} s must equal dt = {dt} s')
         self.trajectory = trajectory
         self._n_samples = int(trajectory.n_samples)
+        self._origin_ns = 0  # time of the trajectory's sample 0
+        self._next: tuple[JointTrajectory, int] | None = None  # scheduled switch
         self.joint_names = list(joint_names)
         self.n_joints = n
         self.control = control
@@ -160,6 +162,8 @@ class ControllerComponent:
         self.feedforward_missing = 0
         self._missing_logged = False
         self.last_error = np.zeros(n)
+        #: desired positions (n,) rad of the last command, None before the first one
+        self.last_desired: np.ndarray | None = None
         self.last_tau = np.zeros(n)
         self.last_tau_ff: np.ndarray | None = None
 
@@ -188,14 +192,42 @@ class ControllerComponent:
                 LOGGER.warning('rejected %s message (%s): %s', topic, err.reason, err)
             self.rejected[key] += 1
 
+    # ------------------------------------------------------------------ trajectory switch
+    def switch_trajectory(self, trajectory: JointTrajectory, start_ns: int) -> None:
+        """
+        Follow ``trajectory`` from ``start_ns`` on (its sample 0 at ``start_ns``).
+
+        ``start_ns`` must be a multiple of the reference period and not in the past of the
+        reference already published: /reference windows from ``start_ns`` on are taken from the
+        new trajectory, the commands from ``start_ns`` on too. The caller makes the two
+        trajectories join smoothly (e.g. both at rest at the same pose).
+        """
+        grid_dt = trajectory.period / len(trajectory.times)
+        if abs(grid_dt - self.dt) > 1e-12:
+            raise ValueError(f'trajectory grid step {grid_dt} s must equal dt = {self.dt} s')
+        if start_ns < 0 or start_ns % self.reference_period_ns:
+            raise ValueError(f'start_ns must be a multiple >= 0 of the reference period '
+                             f'{self.reference_period_ns} ns, got {start_ns}')
+        self._next = (trajectory, int(start_ns))
+
+    def _maybe_switch(self, t_ns: int) -> None:
+        """Make the scheduled trajectory the current one once ``t_ns`` reaches its start."""
+        if self._next is not None and t_ns >= self._next[1]:
+            self.trajectory, self._origin_ns = self._next
+            self._n_samples = int(self.trajectory.n_samples)
+            self._next = None
+
     # ------------------------------------------------------------------ update
     def _reference_message(self, now_ns: int) -> Any:
         step = self.period_ns
         first = now_ns + (0 if now_ns == 0 else self.reference_period_ns)
         last = now_ns + 2 * self.reference_period_ns
+        traj, origin = self.trajectory, self._origin_ns
+        if self._next is not None and first >= self._next[1]:
+            traj, origin = self._next  # the window lies after the scheduled switch
         ks = np.arange(first // step, last // step)
-        idx = ks % self.trajectory.n_samples
-        q, qd, qdd = self.trajectory.q[idx], self.trajectory.qd[idx], self.trajectory.qdd[idx]
+        idx = (ks - origin // step) % traj.n_samples
+        q, qd, qdd = traj.q[idx], traj.qd[idx], traj.qdd[idx]
         times = ks * step - now_ns
         return rm.joint_trajectory(now_ns, self.joint_names, times, q, qd, qdd)
 
@@ -206,8 +238,13 @@ class ControllerComponent:
             out.append((REFERENCE, self._reference_message(now_ns)))
         if self._q is None:
             return out  # no joint state yet: nothing to control
-        i = (now_ns // self.period_ns) % self._n_samples
+        if self._next is not None:
+            self._maybe_switch(now_ns)
         traj = self.trajectory
+        if self._origin_ns:  # after a switch_trajectory
+            i = ((now_ns - self._origin_ns) // self.period_ns) % self._n_samples
+        else:
+            i = (now_ns // self.period_ns) % self._n_samples
         e = traj.q[i] - self._q
         ed = traj.qd[i] - self._qd
         feedback = self.kp * e
@@ -241,6 +278,7 @@ class ControllerComponent:
         if not math.isfinite(sum(tau.tolist())):  # NaN stays NaN through the clamp
             raise ValueError(f'torque command is not finite at t = {now_ns * 1e-9} s: {tau}')
         self.last_error = e
+        self.last_desired = traj.q[i]
         self.last_tau = tau
         self.last_tau_ff = tau_ff
         out.append((COMMANDS, rm.float64_multiarray(tau)))

@@ -54,7 +54,7 @@ import math
 import numpy as np
 from sim_node.puma560 import RobotParameters
 
-__all__ = ['FrictionModel']
+__all__ = ['FrictionModel', 'StickSlipFriction']
 
 
 def _vector(name: str, value: object, n: int | None, *, sign: int = 0) -> np.ndarray:
@@ -183,3 +183,130 @@ class FrictionModel:
         with np.errstate(divide='ignore', invalid='ignore'):
             rate = np.where(slope > 0.0, slope / arm, 0.0)
         return float(np.max(rate)) if rate.size else 0.0
+
+
+class StickSlipFriction:
+    """
+    Stick–slip joint friction on the link side: Coulomb + stiction + Stribeck drop + viscous.
+
+    While slipping (q̇ ≠ 0) the friction torque is
+
+        τ_f(q̇) = Tc(q̇) + (Ts(q̇) − Tc(q̇))·exp(−(q̇/v_s)²) + b·q̇,
+
+    with Tc = Tc⁺ (q̇ > 0) or Tc⁻ (q̇ < 0) and Ts = stiction_ratio·Tc: the friction falls from the
+    breakaway level Ts at rest to the Coulomb level Tc within a few v_s (the Stribeck effect).
+    A joint at q̇ = 0 sticks while the net non-friction torque on it stays within
+    [Ts⁻, Ts⁺]; `PumaSimulator` implements the stick/slip switching per substep (a Karnopp-style
+    event rule, see simulator.py). No smoothing: the sign law is exact.
+
+    Parameters
+    ----------
+    viscous
+        link-side viscous coefficients b, (n,) N·m·s/rad, >= 0.
+    coulomb_pos, coulomb_neg
+        link-side Coulomb levels Tc⁺ >= 0 and Tc⁻ <= 0, (n,) N·m.
+    stiction_ratio
+        Ts/Tc, scalar or (n,), >= 1.
+    stribeck_velocity
+        v_s, rad/s, > 0.
+
+    """
+
+    def __init__(
+        self,
+        viscous: np.ndarray,
+        coulomb_pos: np.ndarray,
+        coulomb_neg: np.ndarray,
+        stiction_ratio: float | np.ndarray = 1.3,
+        stribeck_velocity: float = 0.02,
+    ) -> None:
+        """Validate and store the coefficients (see class docstring for units)."""
+        b = _vector('viscous', viscous, None, sign=1)
+        n = b.shape[0]
+        cp = _vector('coulomb_pos', coulomb_pos, n, sign=1)
+        cn = _vector('coulomb_neg', coulomb_neg, n, sign=-1)
+        ratio = np.array(stiction_ratio, dtype=float)
+        if ratio.ndim == 0:
+            ratio = np.full(n, float(ratio))
+        if ratio.shape != (n,) or not np.all(np.isfinite(ratio)) or np.any(ratio < 1.0):
+            raise ValueError(f'stiction_ratio must be >= 1 (Ts/Tc), scalar or ({n},), '
+                             f'got {ratio.tolist()}')
+        try:
+            vs = float(stribeck_velocity)
+        except (TypeError, ValueError):
+            raise ValueError(f'stribeck_velocity must be a number > 0 rad/s, '
+                             f'got {stribeck_velocity!r}') from None
+        if not math.isfinite(vs) or vs <= 0.0:
+            raise ValueError(f'stribeck_velocity must be finite and > 0 rad/s, got {vs}')
+        self.n = n
+        self.viscous = b
+        self.coulomb_pos = cp
+        self.coulomb_neg = cn
+        self.stiction_ratio = ratio
+        self.stribeck_velocity = vs
+        #: breakaway (static) levels Ts⁺ >= 0 and Ts⁻ <= 0, (n,) N·m
+        self.static_pos = ratio * cp
+        self.static_neg = ratio * cn
+        self._half_diff = 0.5 * (cp - cn)
+        self._half_sum = 0.5 * (cp + cn)
+        self._rm1 = ratio - 1.0
+        self._inv_vs = 1.0 / vs
+        self._s = np.empty(n)
+        self._e = np.empty(n)
+
+    @classmethod
+    def from_parameters(
+        cls,
+        params: RobotParameters,
+        stiction_ratio: float | np.ndarray = 1.3,
+        stribeck_velocity: float = 0.02,
+        coulomb_scale: float | np.ndarray = 1.0,
+        viscous_scale: float | np.ndarray = 1.0,
+    ) -> StickSlipFriction:
+        """Link-side model from the table (|G|Tc±, G²B), levels scaled per joint."""
+        if not isinstance(params, RobotParameters):
+            raise ValueError(f'params must be RobotParameters, got {type(params).__name__}')
+        n = params.n_joints
+        cs = np.broadcast_to(np.asarray(coulomb_scale, dtype=float), (n,))
+        vsc = np.broadcast_to(np.asarray(viscous_scale, dtype=float), (n,))
+        if np.any(cs < 0) or np.any(vsc < 0):
+            raise ValueError('coulomb_scale and viscous_scale must be >= 0')
+        return cls(params.link_viscous * vsc, params.link_coulomb_pos * cs,
+                   params.link_coulomb_neg * cs, stiction_ratio, stribeck_velocity)
+
+    def torque(self, qd: np.ndarray) -> np.ndarray:
+        """
+        Slipping friction τ_f for ``qd`` (n,) or (N, n) rad/s, same shape N·m.
+
+        At q̇ = 0 exactly this returns 0: the sticking torque is a constraint force that only
+        the simulator can compute.
+        """
+        v = np.asarray(qd, dtype=float)
+        if v.ndim not in (1, 2) or v.shape[-1] != self.n:
+            raise ValueError(f'qd must have shape ({self.n},) or (N, {self.n}), got {v.shape}')
+        if not np.all(np.isfinite(v)):
+            raise ValueError('qd must be finite')
+        s = np.sign(v)
+        tc = self._half_diff * s + self._half_sum * np.abs(s)
+        return tc * (1.0 + self._rm1 * np.exp(-(v * self._inv_vs) ** 2)) + self.viscous * v
+
+    __call__ = torque
+
+    def torque_into(self, qd: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Fast unchecked (n,) path of `torque` for the simulator; writes into ``out``."""
+        s, e = self._s, self._e
+        np.multiply(qd, self._inv_vs, out=e)
+        np.square(e, out=e)
+        np.negative(e, out=e)
+        np.exp(e, out=e)
+        e *= self._rm1
+        e += 1.0
+        np.sign(qd, out=s)
+        np.multiply(self._half_diff, s, out=out)
+        np.abs(s, out=s)
+        s *= self._half_sum
+        out += s
+        out *= e
+        np.multiply(self.viscous, qd, out=s)
+        out += s
+        return out

@@ -45,11 +45,14 @@ from time import monotonic, sleep
 from typing import Any
 
 from sim_node.controller_component import ControllerComponent
-from sim_node.friction import FrictionModel
 from sim_node.plant_component import PlantComponent
-from sim_node.puma560 import build_model, default_puma560, perturbed_parameters
-from sim_node.scenario import CONTROLLER_SCHEMA, desired_trajectory, initial_position
-from sim_node.simulator import PumaSimulator
+from sim_node.puma560 import build_model, default_puma560
+from sim_node.scenario import (
+    build_plant,
+    controller_a_priori_model,
+    CONTROLLER_SCHEMA,
+    desired_trajectory,
+)
 
 LOGGER = getLogger(__name__)
 
@@ -59,33 +62,22 @@ def build_plant_component(sim_p: Mapping[str, Any],
     """
     Return the simulated Puma 560 for a validated ``puma_sim`` section.
 
-    The robot starts at rest at ``initial_position``, or by default at the first point of the
-    controller's desired trajectory (``ctrl_p``, default: the ``controller`` defaults), as in
-    the runner.
+    The same plant as the runner's (`scenario.build_plant`): it starts at rest at
+    ``initial_position``, or by default at the first point of the controller's desired
+    trajectory (``ctrl_p``, default: the ``controller`` defaults).
     """
-    names = list(sim_p['joint_names'])
     dt = 1.0 / sim_p['rate_hz']
-    true_params = default_puma560()
-    model = build_model(true_params)
-    friction = FrictionModel.from_parameters(
-        true_params, velocity_scale=sim_p['coulomb_velocity_scale']) \
-        if sim_p['friction'] else None
-    sim = PumaSimulator(model, friction, dt=dt, substeps=sim_p['substeps'],
-                        position_noise=sim_p['position_noise'],
-                        velocity_noise=sim_p['velocity_noise'], seed=sim_p['seed'])
     ctrl = dict(ctrl_p) if ctrl_p is not None else CONTROLLER_SCHEMA.defaults()
-    sim.reset(initial_position(sim_p, model, desired_trajectory(ctrl, model, dt)))
-    return PlantComponent(sim, names, command_timeout=sim_p['command_timeout'])
+    trajectory = desired_trajectory(ctrl, build_model(default_puma560()), dt)
+    return build_plant(sim_p, trajectory)
 
 
 def build_controller_component(ctrl_p: Mapping[str, Any]) -> ControllerComponent:
     """Return the controller (trajectory, control law, gains) for a ``controller`` section."""
     names = list(ctrl_p['joint_names'])
     dt = 1.0 / ctrl_p['rate_hz']
-    true_params = default_puma560()
-    trajectory = desired_trajectory(dict(ctrl_p), build_model(true_params), dt)
-    apriori = build_model(perturbed_parameters(
-        true_params, seed=ctrl_p['model_seed'], rel_error=ctrl_p['model_error']))
+    trajectory = desired_trajectory(dict(ctrl_p), build_model(default_puma560()), dt)
+    apriori = controller_a_priori_model(ctrl_p)
     ct = ctrl_p['control'] == 'computed_torque'
     return ControllerComponent(
         trajectory, names, ctrl_p['control'],

@@ -31,16 +31,24 @@
 The ROS-free plant component: torque commands in, joint states and clock out, at 1 kHz.
 
 Holds everything the ``puma_sim`` node does except its timing loop: at each update it integrates
-the plant over the past step with the newest command (zero torque, with a warning, when commands
-have stopped arriving for longer than ``command_timeout``), then publishes ``/joint_states``
-(measured position rad, velocity rad/s, effort = torque applied over the last step N·m, stamp =
-simulation time) and ``/clock``.
+the plant over the past step with the command that is due (zero torque, with a warning, when
+commands have stopped arriving for longer than ``command_timeout``), then publishes
+``/joint_states`` (measured position rad, velocity rad/s, effort as the drive reports it N·m;
+header.stamp = the time the measurement was taken) and ``/clock``.
+
+I/O timing of a real drive bus: a command received at t acts from t + ``command_latency``; the
+``/joint_states`` published at t carries the measurement taken at t − ``measurement_latency``
+(nothing is published before the first measurement is that old). Both are whole multiples of the
+plant step. Optional: Gaussian stamp jitter (std ``stamp_jitter`` s, clipped to ±0.45 step so
+that the stamps stay strictly increasing) and dropped ``/joint_states`` messages (probability
+``drop_probability``), both seeded by ``seed``.
 """
 
 from __future__ import annotations
 
-from collections import Counter
+from collections import Counter, deque
 import logging
+import math
 from typing import Any
 
 from inverse_dynamics_learner import ros_messages as rm
@@ -63,6 +71,12 @@ class PlantComponent:
         simulator: The plant, already reset to its initial state at time 0.
         joint_names: Names of the n joints, in model order.
         command_timeout: Commands older than this (s) are replaced by zero torque.
+        measurement_latency: Age of the published measurement (s), a multiple of the step.
+        command_latency: Delay from receiving a command to applying it (s), a multiple of the
+            step.
+        stamp_jitter: Std of the Gaussian error of header.stamp (s), >= 0.
+        drop_probability: Probability that a ``/joint_states`` message is not sent, [0, 1).
+        seed: Seed of the jitter and drop draws.
 
     """
 
@@ -77,6 +91,11 @@ class PlantComponent:
         simulator: PumaSimulator,
         joint_names: list[str],
         command_timeout: float = 0.05,
+        measurement_latency: float = 0.0,
+        command_latency: float = 0.0,
+        stamp_jitter: float = 0.0,
+        drop_probability: float = 0.0,
+        seed: int = 0,
     ) -> None:
         if len(joint_names) != simulator.n:
             raise ValueError(
@@ -97,6 +116,31 @@ class PlantComponent:
         self.timeouts = 0
         self._timed_out = False
         self._last_effort = np.zeros(self.n_joints)
+        self.measurement_latency_steps = self._steps('measurement_latency', measurement_latency)
+        self.command_latency_steps = self._steps('command_latency', command_latency)
+        jitter = float(stamp_jitter)
+        if not math.isfinite(jitter) or jitter < 0:
+            raise ValueError(f'stamp_jitter must be >= 0 s, got {stamp_jitter!r}')
+        drop = float(drop_probability)
+        if not 0.0 <= drop < 1.0:
+            raise ValueError(f'drop_probability must be in [0, 1), got {drop_probability!r}')
+        self.stamp_jitter_ns = jitter * 1e9
+        self.drop_probability = drop
+        self._rng = np.random.default_rng([int(seed), 4])
+        # (receive time ns, command) not yet due; (time ns, q, qd, effort) not yet published
+        self._pending: deque[tuple[int, np.ndarray]] = deque()
+        self._measurements: deque[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = deque()
+        self._last_stamp_ns = -1
+        self.dropped = 0
+
+    def _steps(self, name: str, value: float) -> int:
+        """Return ``value`` s as a whole number of plant steps >= 0, or raise ValueError."""
+        x = float(value)
+        k = round(x * 1e9 / self.period_ns) if math.isfinite(x) else -1
+        if k < 0 or abs(k * self.period_ns - x * 1e9) > 1.0:
+            raise ValueError(f'{name} must be a whole multiple >= 0 of the plant step '
+                             f'{self.period_ns * 1e-9} s, got {value!r}')
+        return int(k)
 
     def receive(self, topic: str, msg: Any) -> None:
         """Take a command message; malformed commands are rejected and counted."""
@@ -109,8 +153,21 @@ class PlantComponent:
                 LOGGER.warning('rejected command (%s): %s', err.reason, err)
             self.rejected[err.reason] += 1
             return
+        if self.command_latency_steps:
+            self._pending.append((self._now_ns, tau))
+            return
         self._command = tau
         self._command_time_ns = self._now_ns
+
+    def _apply_due_commands(self, start_ns: int) -> None:
+        """Make the newest command received at or before start_ns − latency the current one."""
+        due = start_ns - self.command_latency_steps * self.period_ns
+        pending = self._pending
+        while pending and pending[0][0] <= due:
+            received, tau = pending.popleft()
+            self._command = tau
+            # the timeout counts from the time the command takes effect
+            self._command_time_ns = received + self.command_latency_steps * self.period_ns
 
     def _current_command(self, now_ns: int) -> np.ndarray:
         stale = (
@@ -128,22 +185,39 @@ class PlantComponent:
         return self._command
 
     def update(self, now_ns: int) -> list[tuple[str, Any]]:
-        """Integrate over the past step (if any) and publish the state at ``now_ns``."""
+        """Integrate over the past step (if any) and publish the state due at ``now_ns``."""
         if self._last_update_ns is not None:
             if now_ns - self._last_update_ns != self.period_ns:
                 raise ValueError(
                     f'now_ns must advance by one period ({self.period_ns} ns): got {now_ns} '
                     f'after {self._last_update_ns}'
                 )
+            if self.command_latency_steps:
+                self._apply_due_commands(self._last_update_ns)
             state = self.simulator.step(self._current_command(now_ns))
-            q, qd, effort = state.q_measured, state.qd_measured, state.tau_applied
+            q, qd, effort = state.q_measured, state.qd_measured, state.effort_measured
         else:
             state = self.simulator.state
             q, qd, effort = state.q_measured, state.qd_measured, np.zeros(self.n_joints)
         self._last_update_ns = now_ns
         self._now_ns = now_ns
         self._last_effort = effort
-        return [
-            (JOINT_STATES, rm.joint_state(now_ns, self.joint_names, q, qd, effort)),
-            (CLOCK, rm.clock(now_ns)),
-        ]
+        out = []
+        if self.measurement_latency_steps:
+            self._measurements.append((now_ns, q, qd, effort))
+            if len(self._measurements) <= self.measurement_latency_steps:
+                return [(CLOCK, rm.clock(now_ns))]
+            stamp_ns, q, qd, effort = self._measurements.popleft()
+        else:
+            stamp_ns = now_ns
+        if self.stamp_jitter_ns > 0.0:
+            half = 0.45 * self.period_ns
+            dev = min(max(self._rng.standard_normal() * self.stamp_jitter_ns, -half), half)
+            stamp_ns = max(stamp_ns + int(round(dev)), self._last_stamp_ns + 1)
+        if self.drop_probability > 0.0 and self._rng.random() < self.drop_probability:
+            self.dropped += 1
+        else:
+            out.append((JOINT_STATES, rm.joint_state(stamp_ns, self.joint_names, q, qd, effort)))
+        self._last_stamp_ns = stamp_ns
+        out.append((CLOCK, rm.clock(now_ns)))
+        return out

@@ -73,6 +73,9 @@ __all__ = [
     'default_puma560',
     'joint_names',
     'perturbed_parameters',
+    'with_payload',
+    'com_length_scales',
+    'MODEL_ERROR_SCOPES',
     'wrap_to_limits',
 ]
 
@@ -472,16 +475,38 @@ def build_model(params: RobotParameters) -> pin.Model:
     return model
 
 
+#: what `perturbed_parameters` gets wrong: 'paper' = masses, inertia tensors and friction (the
+#: paper's "10 % error in the inertial parameters", the ideal world); 'full' = also the motor
+#: inertias and the centres of mass (the realistic world).
+MODEL_ERROR_SCOPES = ('full', 'paper')
+
+
+def com_length_scales(params: RobotParameters) -> np.ndarray:
+    """
+    Per-link length scale of the centre-of-mass error, (n,) m: the radius of gyration.
+
+    r_i = sqrt(trace(I_i)/m_i) (inertia about the CoM), 0 for a massless link. For the Puma 560:
+    [0, 0.26, 0.19, 0.077, 0.054, 0.061] m.
+    """
+    out = []
+    for lk in params.links:
+        out.append(math.sqrt(float(np.trace(lk.inertia)) / lk.mass) if lk.mass > 0 else 0.0)
+    return np.array(out)
+
+
 def perturbed_parameters(
-    params: RobotParameters, seed: int, rel_error: float = 0.1
+    params: RobotParameters, seed: int, rel_error: float = 0.1, scope: str = 'paper'
 ) -> RobotParameters:
     """
     Return an a-priori model with seeded errors in the inertial and friction parameters.
 
     Each link's mass and its inertia tensor are scaled by independent factors
     1 + rel_error·U(−1, 1); the motor-side viscous B, Tc⁺ and Tc⁻ likewise (the paper's "10 %
-    error in the inertial parameters"). Kinematics, centres of mass, motor inertia and gear ratios
-    are unchanged. Deterministic for a seed.
+    error in the inertial parameters"). With ``scope='full'`` also the motor inertia Jm
+    (factor 1 + rel_error·U(−1, 1)) and each centre-of-mass component (shifted by
+    rel_error·U(−1, 1)·r_i, r_i = `com_length_scales`, so that zero components get an error
+    too); these are drawn after the 'paper' factors, so both scopes share those. Kinematics and
+    gear ratios are unchanged. Deterministic for a seed.
     """
     if not isinstance(params, RobotParameters):
         raise ValueError(f'params must be RobotParameters, got {type(params).__name__}')
@@ -490,6 +515,8 @@ def perturbed_parameters(
         raise ValueError(f'rel_error must be in [0, 1), got {rel}')
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
         raise ValueError(f'seed must be an int, got {seed!r}')
+    if scope not in MODEL_ERROR_SCOPES:
+        raise ValueError(f'scope must be one of {MODEL_ERROR_SCOPES}, got {scope!r}')
     rng = np.random.default_rng(int(seed))
     factors = 1.0 + rel * rng.uniform(-1.0, 1.0, size=(params.n_joints, 5))
     links = tuple(
@@ -499,7 +526,38 @@ def perturbed_parameters(
         )
         for lk, f in zip(params.links, factors, strict=True)
     )
+    if scope == 'full':
+        extra = rel * rng.uniform(-1.0, 1.0, size=(params.n_joints, 4))
+        scales = com_length_scales(params)
+        links = tuple(
+            lk.replace(motor_inertia=lk.motor_inertia * (1.0 + e[0]),
+                       com=np.asarray(lk.com) + e[1:] * r)
+            for lk, e, r in zip(links, extra, scales, strict=True)
+        )
     return params.replace(links=links)
+
+
+def with_payload(params: RobotParameters, mass: float,
+                 com: np.ndarray | Sequence[float] = (0.0, 0.0, 0.0)) -> RobotParameters:
+    """
+    Return ``params`` with a point-mass tool payload rigidly attached to the last link.
+
+    ``mass`` kg >= 0 at ``com`` (3,) m in the flange frame (`TOOL_FRAME`, the last DH frame);
+    the last link's mass, centre of mass and inertia about it are combined (parallel-axis
+    theorem). ``mass = 0`` returns ``params`` unchanged.
+    """
+    m = _finite_scalar('payload mass', mass, nonneg=True)
+    c = np.array(com, dtype=float)
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise ValueError(f'payload com must be a finite (3,) offset in m, got {c.tolist()}')
+    if m == 0.0:
+        return params
+    last = params.links[-1]
+    combined = pin.Inertia(last.mass, np.array(last.com), np.array(last.inertia)) \
+        + pin.Inertia(m, c, np.zeros((3, 3)))
+    link = last.replace(mass=float(combined.mass), com=np.array(combined.lever),
+                        inertia=np.array(combined.inertia))
+    return params.replace(links=params.links[:-1] + (link,))
 
 
 class RigidBodyDynamics:

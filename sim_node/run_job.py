@@ -55,6 +55,7 @@ import numpy as np
 from sim_node.json_files import json_default, write_json
 from sim_node.metrics import rms_per_cycle, TrackingLog
 from sim_node.scenario import build_closed_loop, ClosedLoop
+from sim_node.worlds import world_name
 
 
 def _dist_version(name: str) -> str:
@@ -115,8 +116,9 @@ class _Progress:
 
 
 def _format_table(first: np.ndarray, last: np.ndarray, names: list[str],
-                  first_label: str, last_label: str) -> str:
-    head = f"{'RMS tracking error (deg)':<28}" + ''.join(f'{n:>9}' for n in names) + \
+                  first_label: str, last_label: str, world: str = '') -> str:
+    title = f'RMS error (deg), {world}' if world else 'RMS tracking error (deg)'
+    head = f'{title:<28}' + ''.join(f'{n:>9}' for n in names) + \
         f"{'avg':>9}"
     lines = [head, '-' * len(head)]
     for label, row in ((first_label, first), (last_label, last)):
@@ -125,6 +127,26 @@ def _format_table(first: np.ndarray, last: np.ndarray, names: list[str],
         lines.append(f'{label:<28}' + ''.join(f'{v:9.3f}' for v in row) +
                      f'{float(np.mean(row)):9.3f}')
     return '\n'.join(lines)
+
+
+def _heldout_report(loop: ClosedLoop, data: dict[str, np.ndarray], start_ns: int | None,
+                    duration: float, step_ns: int) -> dict[str, Any] | None:
+    """RMS error (deg) per joint and mean over the held-out part of the log, or None."""
+    if duration <= 0:
+        return None
+    out: dict[str, Any] = {'duration_s': duration, 'trajectory_seed': loop.heldout_seed,
+                           'start_s': None if start_ns is None else start_ns * 1e-9,
+                           'rms_error_deg': None, 'rms_error_deg_mean': None,
+                           'seconds_played': 0.0}
+    if start_ns is None:
+        return out
+    rows = data['time'] >= start_ns * 1e-9 - 0.25 * step_ns * 1e-9
+    if not rows.any():
+        return out
+    rms = np.degrees(np.sqrt(np.mean(data['error'][rows] ** 2, axis=0)))
+    out.update(rms_error_deg=rms.tolist(), rms_error_deg_mean=float(rms.mean()),
+               seconds_played=float(rows.sum() * step_ns * 1e-9))
+    return out
 
 
 def run_closed_loop(
@@ -190,13 +212,22 @@ def _drive(loop: ClosedLoop, config: Config, out: Path, stream: TextIO,
            interrupted: dict[str, bool], stop_after_steps: int | None) -> dict[str, Any]:
     opts = config['invdyn']
     runner, ctrl, lc = loop.runner, loop.controller, loop.learner
+    plant_sim = loop.plant.simulator
     step_s = runner.step_ns * 1e-9
-    n_steps = int(round(opts['duration'] / step_s))
+    n_train = int(round(opts['duration'] / step_s))
+    n_steps = n_train
+    heldout_s = opts['heldout_duration']
+    heldout_start: int | None = None
+    if heldout_s > 0:
+        # the held-out motion starts at the first cycle boundary at or after the training end
+        period_ns = int(round(loop.trajectory.period * 1e9))
+        start_ns = -(-n_train * runner.step_ns // period_ns) * period_ns
+        n_steps = start_ns // runner.step_ns + int(round(heldout_s / step_s))
     n = len(loop.joint_names)
     log = TrackingLog(n_steps, n)
     diag_times: list[float] = []
     diag_rows: list[dict[str, Any]] = []
-    progress = _Progress(opts['duration'], stream, opts['progress'])
+    progress = _Progress(n_steps * step_s, stream, opts['progress'])
     window = max(1, int(round(1.0 / step_s)))
     started = time.perf_counter()
     cpu_started = time.thread_time()  # this thread's CPU time: robust under load
@@ -205,9 +236,15 @@ def _drive(loop: ClosedLoop, config: Config, out: Path, stream: TextIO,
         if interrupted['flag'] or (stop_after_steps is not None and k >= stop_after_steps):
             interrupted['flag'] = True
             break
+        if k == n_train and heldout_s > 0:
+            heldout_start = loop.begin_heldout(runner.now_ns, heldout_s, opts['heldout_seed'])
         t = runner.now_ns * 1e-9
         runner.step()
-        log.append(t, ctrl.last_error, ctrl.last_tau, ctrl.last_tau_ff)
+        # the true tracking error (desired − true joint position), not the controller's view
+        # through the sensors (the same numbers in the ideal world)
+        desired = ctrl.last_desired
+        log.append(t, ctrl.last_error if desired is None else desired - plant_sim.state.q,
+                   ctrl.last_tau, ctrl.last_tau_ff)
         steps_done += 1
         if (k + 1) % window == 0:
             diag_times.append(t)
@@ -223,10 +260,14 @@ def _drive(loop: ClosedLoop, config: Config, out: Path, stream: TextIO,
 
     data = log.view()
     period = loop.trajectory.period
-    cycles = rms_per_cycle(data['time'], data['error'], period) if log.size else np.zeros((0, n))
+    n_cycle_rows = min(log.size, n_train)
+    cycles = rms_per_cycle(data['time'][:n_cycle_rows], data['error'][:n_cycle_rows], period) \
+        if n_cycle_rows else np.zeros((0, n))
     first = cycles[0] if len(cycles) else None
     last = cycles[-1] if len(cycles) else None
+    world = world_name(config)
     report: dict[str, Any] = {
+        'world': world,
         'interrupted': bool(interrupted['flag']),
         'simulated_seconds': sim_s,
         'wall_seconds': wall,
@@ -242,6 +283,7 @@ def _drive(loop: ClosedLoop, config: Config, out: Path, stream: TextIO,
             'first_cycle_mean': None if first is None else float(np.mean(first)),
             'last_cycle_mean': None if last is None else float(np.mean(last)),
         },
+        'heldout': _heldout_report(loop, data, heldout_start, heldout_s, runner.step_ns),
         'feedforward_missing_steps': ctrl.feedforward_missing,
         'learner_diagnostics': lc.diagnostics(),
         'message_counts': dict(runner.message_counts),
@@ -252,7 +294,12 @@ def _drive(loop: ClosedLoop, config: Config, out: Path, stream: TextIO,
     }
     if first is not None:
         table = _format_table(first, last, loop.joint_names, 'first cycle',
-                              f'last cycle (#{len(cycles)})')
+                              f'last cycle (#{len(cycles)})', world=world)
+        held = report['heldout']
+        if held is not None and held['rms_error_deg'] is not None:
+            row = np.array(held['rms_error_deg'])
+            table += '\n' + f"{'held-out, learning off':<28}" + \
+                ''.join(f'{v:9.3f}' for v in row) + f'{float(np.mean(row)):9.3f}'
         stream.write(table + '\n')
         report['table'] = table
     else:

@@ -52,9 +52,18 @@ import math
 
 import numpy as np
 import pinocchio as pin
-from sim_node.friction import FrictionModel
+from sim_node.friction import FrictionModel, StickSlipFriction
 
-__all__ = ['PumaSimulator', 'SimState', 'SimulationDivergedError']
+__all__ = ['EFFORT_SOURCES', 'PumaSimulator', 'SimState', 'SimulationDivergedError',
+           'VELOCITY_SOURCES']
+
+#: what ``effort`` in the measured state is: the torque setpoint the drive applied (after the
+#: clamp, without actuator noise), a noisy measurement of the applied torque, or the true
+#: applied torque (the ideal world).
+EFFORT_SOURCES = ('commanded', 'measured', 'applied')
+#: how the measured velocity is obtained: as a drive computes it from the encoder counts, or
+#: the true state (the ideal world).
+VELOCITY_SOURCES = ('drive', 'true')
 
 
 class SimulationDivergedError(RuntimeError):
@@ -75,8 +84,11 @@ class SimState:
         qdd_true: plant acceleration at the start of the step, ABA(q_start, q̇_start,
             tau_applied − τ_f), rad/s²; (q_start, qd_start, qdd_true, tau_applied) is an exact
             inverse-dynamics sample of the plant.
-        tau_applied: torque applied (held) over the step after the effort clamp (N·m).
+        tau_applied: true torque applied (held) over the step: the clamped command plus the
+            actuator noise and ripple (N·m).
         q_start, qd_start: true state at the start of the step (rad, rad/s).
+        tau_command: the clamped torque setpoint of the step, without actuator noise (N·m).
+        effort_measured: the effort the drive reports for the step (``effort_source``), N·m.
 
     """
 
@@ -90,6 +102,8 @@ class SimState:
     tau_applied: np.ndarray
     q_start: np.ndarray
     qd_start: np.ndarray
+    tau_command: np.ndarray
+    effort_measured: np.ndarray
 
 
 def _positive(name: str, value: float) -> float:
@@ -136,6 +150,33 @@ class PumaSimulator:
             default 1000.
         check_stability: if True (default), refuse a friction model whose smoothed Coulomb slope
             makes the substep unstable (h·λ_max(M⁻¹D) ≥ 2, see `friction.py`).
+        gear_ratios: motor/link gear ratios G (n,), needed by ``encoder_counts`` and
+            ``torque_ripple``; default all 1.
+        encoder_counts: encoder counts per motor revolution; measured positions are quantised
+            to steps of 2π/(counts·|G_j|) rad (floor, as a counter); 0 (default) = exact.
+        velocity_source: 'true' (default: the true velocity) or 'drive': the backward
+            difference of the quantised positions through a first-order low-pass.
+        velocity_cutoff_hz: cutoff of that low-pass (Hz); 0 = the raw difference.
+        torque_noise: std of the white actuator torque noise added to the command, held over
+            the step, scalar or (n,) N·m; default 0.
+        torque_ripple: amplitude A_j of the position-dependent (cogging-like) ripple
+            A_j·sin(k·G_j·q_j + φ_j) added to the command, scalar or (n,) N·m; default 0.
+        ripple_cycles: k, ripple periods per motor revolution (> 0 when ripple is on).
+        effort_source: what ``effort_measured`` is, one of `EFFORT_SOURCES`: 'applied'
+            (default: the true applied torque), 'commanded' (the clamped setpoint) or
+            'measured' (the applied torque plus Gaussian noise of std ``effort_noise`` N·m).
+        effort_noise: std of that measurement noise, scalar or (n,) N·m.
+
+    Friction is a `FrictionModel` (smooth, integrated explicitly) or a `StickSlipFriction`.
+    For the latter each substep applies a Karnopp-style event rule per joint, with the diagonal
+    M_jj(q) of the mass matrix (evaluated once per step, only when an event occurs) as the
+    joint's effective inertia:
+    a slipping joint whose velocity would cross (or reach) zero is stopped and sticks; a stuck
+    joint (q̇_j = 0) is held by the friction torque τ_hold = τ_hold + M_jj·q̈_j (the net
+    non-friction torque, refined every substep) as long as that lies within the breakaway
+    levels [Ts⁻, Ts⁺]; beyond them it breaks away with q̈_j = (τ_net − Ts)/M_jj. Energy can
+    only leave through friction: stopping a joint removes kinetic energy, a stuck joint does
+    no work.
 
     """
 
@@ -152,6 +193,15 @@ class PumaSimulator:
         max_velocity: float = 100.0,
         max_position: float = 1000.0,
         check_stability: bool = True,
+        gear_ratios: np.ndarray | None = None,
+        encoder_counts: float = 0.0,
+        velocity_source: str = 'true',
+        velocity_cutoff_hz: float = 0.0,
+        torque_noise: float | np.ndarray = 0.0,
+        torque_ripple: float | np.ndarray = 0.0,
+        ripple_cycles: float = 0.0,
+        effort_source: str = 'applied',
+        effort_noise: float | np.ndarray = 0.0,
     ) -> None:
         """Validate the configuration and allocate the work buffers; state starts at q = 0."""
         if not isinstance(model, pin.Model):
@@ -160,8 +210,8 @@ class PumaSimulator:
             raise ValueError(f'model must have nq == nv (revolute joints), got '
                              f'nq={model.nq}, nv={model.nv}')
         n = model.nv
-        if friction is not None and not isinstance(friction, FrictionModel):
-            raise ValueError(f'friction must be a FrictionModel or None, '
+        if friction is not None and not isinstance(friction, FrictionModel | StickSlipFriction):
+            raise ValueError(f'friction must be a FrictionModel, a StickSlipFriction or None, '
                              f'got {type(friction).__name__}')
         if friction is not None and friction.n != n:
             raise ValueError(f'friction must be for {n} joints, got {friction.n}')
@@ -184,7 +234,7 @@ class PumaSimulator:
         vmax = _positive('max_velocity', max_velocity)
         qmax = _positive('max_position', max_position)
         h = dt / int(substeps)
-        if friction is not None and check_stability:
+        if isinstance(friction, FrictionModel) and check_stability:
             rate = friction.max_damping_rate(np.array(model.armature))
             if h * rate >= 2.0:
                 vs_min = friction.velocity_scale * h * rate / 2.0
@@ -207,10 +257,57 @@ class PumaSimulator:
         self.max_velocity = vmax
         self.max_position = qmax
         self._noisy = bool(np.any(pos_noise > 0) or np.any(vel_noise > 0))
+        gears = np.ones(n) if gear_ratios is None else np.array(gear_ratios, dtype=float)
+        if gears.shape != (n,) or not np.all(np.isfinite(gears)) or np.any(gears == 0):
+            raise ValueError(f'gear_ratios must be a finite non-zero ({n},) array, '
+                             f'got {gears.tolist()}')
+        counts = float(encoder_counts)
+        if not math.isfinite(counts) or counts < 0:
+            raise ValueError(f'encoder_counts must be >= 0 counts per motor revolution '
+                             f'(0 = no quantisation), got {encoder_counts!r}')
+        if velocity_source not in VELOCITY_SOURCES:
+            raise ValueError(f'velocity_source must be one of {VELOCITY_SOURCES}, '
+                             f'got {velocity_source!r}')
+        cutoff = float(velocity_cutoff_hz)
+        if not math.isfinite(cutoff) or cutoff < 0:
+            raise ValueError(f'velocity_cutoff_hz must be >= 0 Hz, got {velocity_cutoff_hz!r}')
+        if effort_source not in EFFORT_SOURCES:
+            raise ValueError(f'effort_source must be one of {EFFORT_SOURCES}, '
+                             f'got {effort_source!r}')
+        t_noise = _nonneg_vector('torque_noise', torque_noise, n)
+        ripple = _nonneg_vector('torque_ripple', torque_ripple, n)
+        e_noise = _nonneg_vector('effort_noise', effort_noise, n)
+        cycles = float(ripple_cycles)
+        if not math.isfinite(cycles) or cycles < 0 or (np.any(ripple > 0) and cycles == 0):
+            raise ValueError(f'ripple_cycles must be > 0 periods per motor revolution when '
+                             f'torque_ripple is on, got {ripple_cycles!r}')
+        self.gear_ratios = gears
+        self.encoder_counts = counts
+        #: encoder resolution at the joints, 2π/(counts·|G|), (n,) rad (0 = exact)
+        self.encoder_resolution = (2.0 * math.pi / (counts * np.abs(gears)) if counts > 0
+                                   else np.zeros(n))
+        self.velocity_source = velocity_source
+        self.velocity_cutoff_hz = cutoff
+        self._vel_alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt) if cutoff > 0 else 1.0
+        self.torque_noise = t_noise
+        self.torque_ripple = ripple
+        self.ripple_cycles = cycles
+        self.effort_source = effort_source
+        self.effort_noise = e_noise
+        self._ripple_gain = cycles * gears
+        self._quantise = counts > 0
+        self._drive_velocity = velocity_source == 'drive'
+        self._sensing = self._quantise or self._drive_velocity
+        self._actuator_noise = bool(np.any(t_noise > 0))
+        self._ripple = bool(np.any(ripple > 0))
+        self._effort_noise = effort_source == 'measured' and bool(np.any(e_noise > 0))
+        self._stick_slip = isinstance(friction, StickSlipFriction)
+        self._block = 1000  # noise samples drawn per generator call
         self._lower = -lim
         self._tau_f = np.zeros(n)
         self._tau_net = np.zeros(n)
         self._qdd = np.zeros(n)
+        self._qd_next = np.zeros(n)
         self.reset(np.zeros(n))
 
     # ------------------------------------------------------------------ state
@@ -235,9 +332,26 @@ class PumaSimulator:
         self._step = 0
         self._diverged: str | None = None
         self._rng = np.random.default_rng(self.seed)
-        qm, qdm = self._measure(q, qd)
-        self._state = SimState(0.0, 0, q.copy(), qd.copy(), qm, qdm, np.zeros(self.n),
-                               np.zeros(self.n), q.copy(), qd.copy())
+        # Actuator and effort-measurement noise have their own streams, so that switching them
+        # on leaves the sensor-noise stream (and the ideal world) unchanged.
+        self._act_rng = np.random.default_rng([self.seed, 1])
+        self._eff_rng = np.random.default_rng([self.seed, 2])
+        self._act_block = np.empty((0, self.n))
+        self._eff_block = np.empty((0, self.n))
+        self._block_i = 0
+        self._eff_i = 0
+        phases = np.random.default_rng([self.seed, 3]).uniform(0.0, 2.0 * math.pi, self.n)
+        self._ripple_phase = phases
+        # stick-slip state: joints at rest start stuck, held by zero friction
+        self._stuck = qd == 0.0
+        self._hold = np.zeros(self.n)
+        # drive velocity estimator state: last counted position, filter output
+        self._q_counted = self._count(q)
+        self._v_filtered = qd.copy()
+        qm, qdm = self._measure(q, qd, first=True)
+        zero = np.zeros(self.n)
+        self._state = SimState(0.0, 0, q.copy(), qd.copy(), qm, qdm, zero, zero, q.copy(),
+                               qd.copy(), zero, zero)
         return self._state
 
     @property
@@ -250,13 +364,66 @@ class PumaSimulator:
         """Return the simulation time, s."""
         return self._state.time
 
-    def _measure(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Return measured copies of (q, qd) with the configured seeded noise."""
+    @property
+    def stuck(self) -> np.ndarray:
+        """Joints currently sticking (stick-slip friction only), (n,) bool copy."""
+        return self._stuck.copy()
+
+    def _count(self, q: np.ndarray) -> np.ndarray:
+        """Return the encoder reading of q (n,) rad: floor(q/res)·res (q if exact)."""
+        if not self._quantise:
+            return q.copy()
+        res = self.encoder_resolution
+        return np.floor(q / res) * res
+
+    def _measure(self, q: np.ndarray, qd: np.ndarray,
+                 first: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Return measured (q, qd): encoder counts, drive velocity, configured seeded noise."""
+        if self._sensing:
+            qc = self._count(q)
+            if self._drive_velocity:
+                if not first:
+                    raw = (qc - self._q_counted) / self.dt
+                    self._v_filtered += self._vel_alpha * (raw - self._v_filtered)
+                v = self._v_filtered.copy()
+            else:
+                v = qd.copy()
+            self._q_counted = qc
+            q, qd = qc, v
         if not self._noisy:
             return q.copy(), qd.copy()
         rng = self._rng
         return (q + self.position_noise * rng.standard_normal(self.n),
                 qd + self.velocity_noise * rng.standard_normal(self.n))
+
+    def _actuator_torque(self, tau: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Return the applied torque: the setpoint plus white noise and ripple at q, (n,) N·m."""
+        out = tau.copy()
+        if self._actuator_noise:
+            if self._block_i >= self._act_block.shape[0]:
+                self._act_block = self._act_rng.standard_normal((self._block, self.n))
+                self._act_block *= self.torque_noise
+                self._block_i = 0
+            out += self._act_block[self._block_i]
+            self._block_i += 1
+        if self._ripple:
+            out += self.torque_ripple * np.sin(self._ripple_gain * q + self._ripple_phase)
+        return out
+
+    def _effort(self, tau_command: np.ndarray, tau_applied: np.ndarray) -> np.ndarray:
+        """Return the drive's effort report for the step (see ``effort_source``), (n,) N·m."""
+        if self.effort_source == 'commanded':
+            return tau_command
+        if self.effort_source == 'applied' or not self._effort_noise:
+            return tau_applied
+        if self._eff_i >= self._eff_block.shape[0]:
+            self._eff_block = self._eff_rng.standard_normal((self._block, self.n))
+            self._eff_block *= self.effort_noise
+            self._eff_i = 0
+        out = tau_applied + self._eff_block[self._eff_i]
+        self._eff_i += 1
+        out.flags.writeable = False
+        return out
 
     # ------------------------------------------------------------------ step
     def step(self, tau: np.ndarray) -> SimState:
@@ -274,26 +441,33 @@ class PumaSimulator:
             raise ValueError(f'tau must have shape ({self.n},) N·m, got {cmd.shape}')
         if not math.isfinite(sum(cmd.tolist())) and not np.all(np.isfinite(cmd)):
             raise ValueError(f'tau must be finite, got {cmd.tolist()}')
-        tau_applied = np.maximum(cmd, self._lower)
-        np.minimum(tau_applied, self.effort_limits, out=tau_applied)
+        tau_command = np.maximum(cmd, self._lower)
+        np.minimum(tau_command, self.effort_limits, out=tau_command)
         q_start, qd_start = self._state.q, self._state.qd
+        if self._actuator_noise or self._ripple:
+            tau_applied = self._actuator_torque(tau_command, q_start)
+        else:
+            tau_applied = tau_command
         q, qd, buf = self._q, self._qd, self._qdd
         model, data, h = self.model, self.data, self.h
         friction, tau_f, tau_net = self.friction, self._tau_f, self._tau_net
         qdd_true = None
-        for _ in range(self.substeps):
-            if friction is not None:
-                friction.torque_into(qd, tau_f)
-                np.subtract(tau_applied, tau_f, out=tau_net)
-                qdd = pin.aba(model, data, q, qd, tau_net)
-            else:
-                qdd = pin.aba(model, data, q, qd, tau_applied)
-            if qdd_true is None:
-                qdd_true = qdd  # Pinocchio returns a fresh array
-            np.multiply(qdd, h, out=buf)
-            qd += buf
-            np.multiply(qd, h, out=buf)
-            q += buf
+        if self._stick_slip:
+            qdd_true = self._stick_slip_substeps(tau_applied)
+        else:
+            for _ in range(self.substeps):
+                if friction is not None:
+                    friction.torque_into(qd, tau_f)
+                    np.subtract(tau_applied, tau_f, out=tau_net)
+                    qdd = pin.aba(model, data, q, qd, tau_net)
+                else:
+                    qdd = pin.aba(model, data, q, qd, tau_applied)
+                if qdd_true is None:
+                    qdd_true = qdd  # Pinocchio returns a fresh array
+                np.multiply(qdd, h, out=buf)
+                qd += buf
+                np.multiply(qd, h, out=buf)
+                q += buf
         self._step += 1
         t = self._step * self.dt
         # Euclidean-norm bounds (math.hypot: far cheaper than np.dot on 6 values); NaN and Inf
@@ -315,13 +489,56 @@ class PumaSimulator:
         qd_new.flags.writeable = False
         qdd_true.flags.writeable = False
         tau_applied.flags.writeable = False
-        if self._noisy:
+        tau_command.flags.writeable = False
+        if self._noisy or self._sensing:
             qm, qdm = self._measure(q_new, qd_new)
         else:
             qm, qdm = q_new, qd_new
+        effort = self._effort(tau_command, tau_applied)
         self._state = SimState(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
-                               tau_applied, q_start, qd_start)
+                               tau_applied, q_start, qd_start, tau_command, effort)
         return self._state
+
+    def _stick_slip_substeps(self, tau_applied: np.ndarray) -> np.ndarray:
+        """Integrate one step with stick-slip friction (event rule, class docstring); q̈₀."""
+        q, qd, buf, nxt = self._q, self._qd, self._qdd, self._qd_next
+        model, data, h = self.model, self.data, self.h
+        friction, tau_f, tau_net = self.friction, self._tau_f, self._tau_net
+        stuck, hold = self._stuck, self._hold
+        ts_pos, ts_neg = friction.static_pos, friction.static_neg
+        m_diag = None
+        qdd_true = None
+        for _ in range(self.substeps):
+            friction.torque_into(qd, tau_f)  # 0 at q̇ = 0 (stuck joints)
+            any_stuck = bool(stuck.any())
+            if any_stuck:
+                np.copyto(tau_f, hold, where=stuck)
+            np.subtract(tau_applied, tau_f, out=tau_net)
+            qdd = pin.aba(model, data, q, qd, tau_net)
+            if qdd_true is None:
+                qdd_true = qdd
+            np.multiply(qdd, h, out=buf)
+            np.add(qd, buf, out=nxt)
+            np.multiply(qd, nxt, out=buf)
+            if any_stuck or float(buf.min()) <= 0.0:
+                if m_diag is None:
+                    m_diag = np.diag(pin.crba(model, data, q)).tolist()
+                for j in np.flatnonzero(stuck | (buf <= 0.0)).tolist():
+                    # net non-friction torque on joint j (per-joint estimate with M_jj)
+                    net = float(tau_f[j]) + m_diag[j] * float(qdd[j])
+                    if stuck[j] and not ts_neg[j] <= net <= ts_pos[j]:
+                        ts = ts_pos[j] if net > 0.0 else ts_neg[j]
+                        nxt[j] = h * (net - ts) / m_diag[j]   # breaks away
+                        stuck[j] = False
+                        hold[j] = 0.0
+                    else:  # sticks (or reaches / crosses zero and is caught)
+                        nxt[j] = 0.0
+                        stuck[j] = True
+                        hold[j] = min(max(net, ts_neg[j]), ts_pos[j])
+            qd[:] = nxt
+            np.multiply(qd, h, out=buf)
+            q += buf
+        return qdd_true
 
     def energy(self) -> float:
         """Total mechanical energy ½q̇ᵀM(q)q̇ + potential (J) of the current true state."""

@@ -66,6 +66,7 @@ __all__ = [
     'TaskSpaceSamples',
     'TrajectoryError',
     'asterisk_joint_trajectory',
+    'heldout_joint_trajectory',
     'inverse_kinematics',
 ]
 
@@ -593,3 +594,55 @@ class SumOfSinesTrajectory:
         qd = (a * w * np.cos(arg)).sum(axis=2)
         qdd = -(a * w**2 * np.sin(arg)).sum(axis=2)
         return JointTrajectory(q, qd, qdd, dt)
+
+
+def heldout_joint_trajectory(
+    start: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    duration: float,
+    seed: int = 0,
+    dt: float = 1e-3,
+    ramp: float = 2.0,
+    max_amplitude: float | Sequence[float] = 0.3,
+    max_velocity: float | Sequence[float] = 0.8,
+    max_acceleration: float | Sequence[float] = 8.0,
+    base_frequency: float = 0.1,
+) -> JointTrajectory:
+    """
+    Return a smooth random joint-space motion starting at rest at ``start`` (held-out motion).
+
+    q(t) = q0 + s(t)·(S(t) − q0), with S a seeded `SumOfSinesTrajectory` around q0 (4 sines per
+    joint, harmonics 1…12 of ``base_frequency`` Hz, so band-limited to 12·f0 = 1.2 Hz by
+    default; amplitude, speed and acceleration bounds and the joint limits hold for S) and
+    s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, τ = min(t/ramp, 1), a quintic ramp with s = ṡ = s̈ = 0 at t = 0:
+    the motion leaves q0 with zero velocity and acceleration, so it joins a trajectory that is
+    at rest at q0 (the asterisk at a cycle boundary). Tabulated on a ``dt`` grid for
+    ``duration`` s plus one ramp, as a `JointTrajectory` (its wrap-around is not smooth: play
+    at most ``duration`` s). The ramp adds at most 1.875·A/ramp rad/s to the speed bound.
+    """
+    q0 = np.array(start, dtype=float)
+    dur = _finite_positive('duration', duration)
+    dt = _finite_positive('dt', dt)
+    ramp = _finite_positive('ramp', ramp)
+    sines = SumOfSinesTrajectory(q0, lower, upper, seed=seed, n_components=4,
+                                 base_frequency=base_frequency, max_harmonic=12,
+                                 max_amplitude=max_amplitude, max_velocity=max_velocity,
+                                 max_acceleration=max_acceleration)
+    n = _grid_size(dur + ramp, dt)
+    t = np.arange(n) * dt
+    arg = sines.omega[None] * t[:, None, None] + sines.phase[None]
+    a, w = sines.amplitudes[None], sines.omega[None]
+    dev = (a * np.sin(arg)).sum(axis=2)
+    dev_d = (a * w * np.cos(arg)).sum(axis=2)
+    dev_dd = -(a * w**2 * np.sin(arg)).sum(axis=2)
+    # s(0) = ṡ(0) = s̈(0) = 0 gives q(0) = q0, q̇(0) = 0, q̈(0) = 0 whatever S(0) is.
+    tau = np.minimum(t / ramp, 1.0)[:, None]
+    inside = (t < ramp)[:, None]
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    sd = np.where(inside, 30.0 * tau**2 * (1.0 - tau) ** 2 / ramp, 0.0)
+    sdd = np.where(inside, 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / ramp**2, 0.0)
+    q = q0 + s * dev
+    qd = sd * dev + s * dev_d
+    qdd = sdd * dev + 2.0 * sd * dev_d + s * dev_dd
+    return JointTrajectory(q, qd, qdd, dt)

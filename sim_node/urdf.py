@@ -183,12 +183,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='relative parameter error of the a-priori model (default 0.1)')
     parser.add_argument('--model-seed', type=int, default=0,
                         help='seed of the a-priori model error (default 0)')
+    parser.add_argument('--model-error-scope', choices=('full', 'paper'), default='full',
+                        help='what the a-priori model gets wrong (default full: also motor '
+                             'inertia and centres of mass)')
     args = parser.parse_args(argv)
     if args.a_priori:
         from sim_node.puma560 import perturbed_parameters
 
         text = to_urdf(perturbed_parameters(default_puma560(), seed=args.model_seed,
-                                            rel_error=args.model_error))
+                                            rel_error=args.model_error,
+                                            scope=args.model_error_scope))
         args.output = args.output or A_PRIORI_URDF_PATH
     else:
         text = to_urdf(default_puma560())

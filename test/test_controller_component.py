@@ -42,6 +42,7 @@ from sim_node.puma560 import build_model, default_puma560, JOINT_NAMES, PUMA_EFF
 from sim_node.run_job import run_closed_loop
 from sim_node.simulator import PumaSimulator
 from sim_node.trajectories import asterisk_joint_trajectory
+from sim_node.worlds import override_strings
 
 NAMES = list(JOINT_NAMES)
 
@@ -54,14 +55,16 @@ def short_trajectory():
 def test_computed_torque_with_the_exact_model_tracks_within_001_deg(tmp_path):
     # The runner's computed-torque law (feedforward + M̂(q)·(Kp e + Kd ė)) with an exact a-priori
     # model and no learning: the error is the integrator's, not the model's (issue 3).
-    exact = ['controller.model_error=0', 'learner.model_error=0', 'learner.learner=none',
-             'controller.control=computed_torque', 'invdyn.record=false', 'invdyn.plots=false',
-             'invdyn.progress=false', 'invdyn.duration=6.4']
+    # In the ideal world (exact sensors, no latency, smooth friction known to the model).
+    common = override_strings('ideal') + [
+        'learner.learner=none', 'controller.control=computed_torque', 'invdyn.record=false',
+        'invdyn.plots=false', 'invdyn.progress=false', 'invdyn.duration=6.4']
+    exact = common + ['controller.model_error=0', 'learner.model_error=0']
     report = run_closed_loop(load_run_config(None, exact), tmp_path / 'ct',
                              stream=open(os.devnull, 'w'))
     cycle = np.array(report['rms_error_deg']['first_cycle'])
     assert np.all(cycle < 0.01), cycle
-    wrong = run_closed_loop(load_run_config(None, exact[2:]), tmp_path / 'ct_wrong',
+    wrong = run_closed_loop(load_run_config(None, common), tmp_path / 'ct_wrong',
                             stream=open(os.devnull, 'w'))
     assert np.mean(wrong['rms_error_deg']['first_cycle']) > 10 * np.mean(cycle)
 

@@ -64,6 +64,7 @@ import numpy as np
 import pytest
 from sim_node import controller_node, node_setup, puma_sim_node
 from sim_node.scenario import CONTROLLER_SCHEMA, PUMA_SIM_SCHEMA
+from sim_node.worlds import world_overrides
 
 Nodetype = ra.Nodetype
 NAMES = [f'joint_{i + 1}' for i in range(6)]
@@ -444,6 +445,12 @@ class FakeNode:
         return self.fake_pubs[topic].sent
 
 
+#: the ideal world's puma_sim parameters (no latency, effort = applied torque): the tests that
+#: check message-by-message timing use it; the realistic defaults are tested on their own.
+IDEAL_SIM = {k.split('.', 1)[1]: v for k, v in world_overrides('ideal').items()
+             if k.startswith('puma_sim.')}
+
+
 def node_base(**overrides):
     """Return a FakeNode class whose parameter overrides (a params file) are ``overrides``."""
     return type('Node', (FakeNode,), {'overrides': overrides})
@@ -703,7 +710,8 @@ def test_controller_node_publishes_reference_and_commands_like_its_component(ros
     assert set(node.fake_pubs) == {'/reference', '/effort_controller/commands'}
     assert node.fake_timers[0].period_ns == 1 * MS
     twin = node_setup.build_controller_component(node.params)
-    plant = node_setup.build_plant_component(PUMA_SIM_SCHEMA.defaults(), node.params)
+    plant = node_setup.build_plant_component({**PUMA_SIM_SCHEMA.defaults(), **IDEAL_SIM},
+                                             node.params)
     expected = {'/reference': [], '/effort_controller/commands': []}
     for k in range(25):
         (_, js), _clock = plant.update(k * MS)
@@ -814,7 +822,7 @@ def command(tau):
 
 
 def test_puma_sim_node_steps_in_its_thread_and_applies_commands(ros, monkeypatch):
-    node = make_sim(monkeypatch, command_timeout=0.02)
+    node = make_sim(monkeypatch, command_timeout=0.02, **IDEAL_SIM)
     try:
         assert node.fake_pubs['/joint_states'].qos is node.fake_pubs['/clock'].qos is SENSOR_QOS
         assert node.fake_subs['/effort_controller/commands'].qos == 10
@@ -864,7 +872,11 @@ def test_puma_sim_node_real_time_loop_runs_and_stops_cleanly(ros, monkeypatch):
     assert 20 <= steps <= 200                       # ~100 at 1 kHz, generous for CI
     stamps = [m.clock.sec * 10**9 + m.clock.nanosec for m in node.sent('/clock')]
     assert stamps == [k * MS for k in range(steps)]
-    assert len(node.sent('/joint_states')) == steps
+    # the default 1 ms measurement latency: the state of t is sent at t + 1 ms, so the first
+    # step sends none and every message's stamp is one step behind the clock
+    js = node.sent('/joint_states')
+    assert len(js) == steps - 1
+    assert [m.header.stamp.nanosec for m in js] == [k * MS for k in range(steps - 1)]
     time.sleep(0.01)
     assert node.loop.steps == steps                 # nothing runs after destroy_node
 

@@ -30,7 +30,11 @@
 """The ROS learner node's URDF prior and the runner's code-built prior are the same model."""
 
 from inverse_dynamics_learner.learner import SogpLearner
-from inverse_dynamics_learner.learner_config import LEARNER_SCHEMA, PUMA_ARMATURE
+from inverse_dynamics_learner.learner_config import (
+    APRIORI_ARMATURE,
+    LEARNER_SCHEMA,
+    PUMA_ARMATURE,
+)
 from inverse_dynamics_learner.learner_setup import SOURCE_APRIORI_URDF, urdf_prior
 from inverse_dynamics_learner.model_io import load_learner, save_learner
 import numpy as np
@@ -50,13 +54,18 @@ def _inputs(rng, n=40, min_speed=0.0):
 
 
 def test_shipped_a_priori_urdf_is_the_seed0_perturbed_model():
-    expected = to_urdf(perturbed_parameters(default_puma560(), seed=0, rel_error=0.1))
+    expected = to_urdf(perturbed_parameters(default_puma560(), seed=0, rel_error=0.1,
+                                            scope='full'))
     assert SOURCE_APRIORI_URDF.read_text() == expected, \
         'regenerate with: python -m sim_node.urdf --a-priori'
 
 
-def test_armature_default_is_the_puma_motor_inertia():
+def test_armature_constants_are_the_puma_and_the_a_priori_motor_inertia():
     np.testing.assert_allclose(PUMA_ARMATURE, default_puma560().armature, rtol=1e-12)
+    wrong = perturbed_parameters(default_puma560(), seed=0, rel_error=0.1, scope='full')
+    np.testing.assert_allclose(APRIORI_ARMATURE, wrong.armature, rtol=1e-12)
+    assert LEARNER_SCHEMA['prior_armature'].default == APRIORI_ARMATURE
+    assert np.all(np.abs(np.array(APRIORI_ARMATURE) / PUMA_ARMATURE - 1) > 1e-3)
 
 
 def test_node_prior_equals_runner_prior_without_friction():
