@@ -48,6 +48,7 @@ from pathlib import Path
 import sys
 import time
 
+from inverse_dynamics_learner import ros_messages as rm
 import numpy as np
 import pinocchio as pin
 
@@ -124,6 +125,32 @@ def main() -> None:
                             check_stability=False)
         sim.reset(q, qd)
         rows.append((f'plant step, {sub} substep(s)', _best_us(lambda s=sim: s.step(tau), n)))
+    # the two worlds' plants as the runner builds them (simulator + drive I/O), same command
+    from sim_node.scenario import build_plant  # noqa: E402
+    from sim_node.worlds import world_config  # noqa: E402
+
+    world_us = {}
+    for world in ('ideal', 'realistic'):
+        cfg = world_config(world)
+        sim_w = build_plant(cfg['puma_sim'], traj).simulator
+        sim_w.reset(q, qd)
+        world_us[world] = _best_us(lambda s=sim_w: s.step(tau), n)
+        rows.append((f'plant step, {world} world', world_us[world]))
+        plant_w = build_plant(cfg['puma_sim'], traj)
+        msg = rm.float64_multiarray(tau)
+        clock = {'t': 0}
+
+        def _tick(p=plant_w, c=clock, m=msg) -> None:
+            p.update(c['t'])
+            p.receive('/effort_controller/commands', m)
+            c['t'] += 1_000_000
+
+        world_us[world + ' component'] = _best_us(_tick, n, repeat=1)
+        rows.append((f'plant component, {world}', world_us[world + ' component']))
+    rows.append(('ratio realistic/ideal plant step',
+                 world_us['realistic'] / world_us['ideal']))
+    rows.append(('ratio realistic/ideal component',
+                 world_us['realistic component'] / world_us['ideal component']))
     ff = tau.copy()
     for name, c in controllers.items():
         tff = ff if 'given' in name else None
@@ -164,6 +191,28 @@ def main() -> None:
         rms = np.degrees(np.sqrt(err2 / traj.n_samples)).mean()
         us = wall / steps * 1e6
         print(f'{name:26s} {us:8.1f} {1e3 / us:12.1f} {rms:18.3f}')
+
+    # Plant cost of the two worlds inside the closed loop (PD+FF, τ_ff given), plant time only,
+    # runs interleaved and best of 5 so that the ratio is robust to the machine's load.
+    print('\nPlant step inside the closed loop (PD+FF, 1 asterisk cycle), ideal vs realistic')
+    c = controllers['PD+FF (tau_ff given)']
+    ffs = pert(traj.q, traj.qd, traj.qdd)
+    plants = {w: build_plant(world_config(w)['puma_sim'], traj).simulator
+              for w in ('ideal', 'realistic')}
+    best = dict.fromkeys(plants, float('inf'))
+    for _ in range(5):
+        for w, sim_w in plants.items():
+            st = sim_w.reset(*traj.sample_index(0)[:2])
+            spent = 0.0
+            for k in range(traj.n_samples):
+                qdes, qddes, qdddes = traj.sample_index(k)
+                tau_k = c.compute(st.q_measured, st.qd_measured, qdes, qddes, qdddes, ffs[k])
+                t0 = time.perf_counter()
+                st = sim_w.step(tau_k)
+                spent += time.perf_counter() - t0
+            best[w] = min(best[w], spent / traj.n_samples)
+    for w, sec in best.items():
+        print(f'{w:10s} plant step {sec * 1e6:8.1f} µs  ratio to ideal {sec / best["ideal"]:5.2f}')
 
     _, vmax, amax = traj.peak_abs()
     tau_all = exact(traj.q, traj.qd, traj.qdd)

@@ -289,6 +289,10 @@ class PumaSimulator:
         self.velocity_source = velocity_source
         self.velocity_cutoff_hz = cutoff
         self._vel_alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt) if cutoff > 0 else 1.0
+        self._vel_gain = self._vel_alpha / dt
+        with np.errstate(divide='ignore'):
+            self._inv_resolution = np.where(self.encoder_resolution > 0,
+                                            1.0 / self.encoder_resolution, 0.0)
         self.torque_noise = t_noise
         self.torque_ripple = ripple
         self.ripple_cycles = cycles
@@ -302,6 +306,11 @@ class PumaSimulator:
         self._ripple = bool(np.any(ripple > 0))
         self._effort_noise = effort_source == 'measured' and bool(np.any(e_noise > 0))
         self._stick_slip = isinstance(friction, StickSlipFriction)
+        if self._stick_slip:
+            self._ss_coeffs = (friction.coulomb_pos.tolist(), friction.coulomb_neg.tolist(),
+                               friction.viscous.tolist(), (friction.stiction_ratio - 1).tolist(),
+                               friction.static_pos.tolist(), friction.static_neg.tolist(),
+                               1.0 / friction.stribeck_velocity)
         self._block = 1000  # noise samples drawn per generator call
         self._lower = -lim
         self._tau_f = np.zeros(n)
@@ -373,8 +382,10 @@ class PumaSimulator:
         """Return the encoder reading of q (n,) rad: floor(q/res)·res (q if exact)."""
         if not self._quantise:
             return q.copy()
-        res = self.encoder_resolution
-        return np.floor(q / res) * res
+        qc = np.multiply(q, self._inv_resolution)
+        np.floor(qc, out=qc)
+        qc *= self.encoder_resolution
+        return qc
 
     def _measure(self, q: np.ndarray, qd: np.ndarray,
                  first: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -382,10 +393,14 @@ class PumaSimulator:
         if self._sensing:
             qc = self._count(q)
             if self._drive_velocity:
+                vf = self._v_filtered
                 if not first:
-                    raw = (qc - self._q_counted) / self.dt
-                    self._v_filtered += self._vel_alpha * (raw - self._v_filtered)
-                v = self._v_filtered.copy()
+                    # v ← (1 − α)·v + α·(q_c − q_c,prev)/dt
+                    raw = np.subtract(qc, self._q_counted)
+                    raw *= self._vel_gain
+                    vf *= 1.0 - self._vel_alpha
+                    vf += raw
+                v = vf.copy()
             else:
                 v = qd.copy()
             self._q_counted = qc
@@ -398,16 +413,21 @@ class PumaSimulator:
 
     def _actuator_torque(self, tau: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Return the applied torque: the setpoint plus white noise and ripple at q, (n,) N·m."""
-        out = tau.copy()
         if self._actuator_noise:
             if self._block_i >= self._act_block.shape[0]:
                 self._act_block = self._act_rng.standard_normal((self._block, self.n))
                 self._act_block *= self.torque_noise
                 self._block_i = 0
-            out += self._act_block[self._block_i]
+            out = np.add(tau, self._act_block[self._block_i])
             self._block_i += 1
+        else:
+            out = tau.copy()
         if self._ripple:
-            out += self.torque_ripple * np.sin(self._ripple_gain * q + self._ripple_phase)
+            r = np.multiply(self._ripple_gain, q)
+            r += self._ripple_phase
+            np.sin(r, out=r)
+            r *= self.torque_ripple
+            out += r
         return out
 
     def _effort(self, tau_command: np.ndarray, tau_applied: np.ndarray) -> np.ndarray:
@@ -501,43 +521,60 @@ class PumaSimulator:
 
     def _stick_slip_substeps(self, tau_applied: np.ndarray) -> np.ndarray:
         """Integrate one step with stick-slip friction (event rule, class docstring); q̈₀."""
-        q, qd, buf, nxt = self._q, self._qd, self._qdd, self._qd_next
+        # Scalar Python per joint: for 6 joints far cheaper than a dozen numpy calls.
+        q, qd, buf = self._q, self._qd, self._qdd
         model, data, h = self.model, self.data, self.h
-        friction, tau_f, tau_net = self.friction, self._tau_f, self._tau_net
-        stuck, hold = self._stuck, self._hold
-        ts_pos, ts_neg = friction.static_pos, friction.static_neg
+        cp, cn, b, rm1, tsp, tsn, ivs = self._ss_coeffs
+        stuck, hold = self._stuck, self._hold  # numpy (n,) bool / float, state across steps
+        st, hd = stuck.tolist(), hold.tolist()
+        ta = tau_applied.tolist()
+        n = self.n
+        rng_n = range(n)
+        exp = math.exp
         m_diag = None
         qdd_true = None
+        changed = False
         for _ in range(self.substeps):
-            friction.torque_into(qd, tau_f)  # 0 at q̇ = 0 (stuck joints)
-            any_stuck = bool(stuck.any())
-            if any_stuck:
-                np.copyto(tau_f, hold, where=stuck)
-            np.subtract(tau_applied, tau_f, out=tau_net)
-            qdd = pin.aba(model, data, q, qd, tau_net)
+            v = qd.tolist()
+            tf = [0.0] * n
+            for j in rng_n:
+                x = v[j]
+                if st[j]:
+                    tf[j] = hd[j]
+                elif x > 0.0:
+                    y = x * ivs
+                    tf[j] = cp[j] * (1.0 + rm1[j] * exp(-y * y)) + b[j] * x
+                elif x < 0.0:
+                    y = x * ivs
+                    tf[j] = cn[j] * (1.0 + rm1[j] * exp(-y * y)) + b[j] * x
+            qdd = pin.aba(model, data, q, qd, np.subtract(ta, tf))
             if qdd_true is None:
                 qdd_true = qdd
-            np.multiply(qdd, h, out=buf)
-            np.add(qd, buf, out=nxt)
-            np.multiply(qd, nxt, out=buf)
-            if any_stuck or float(buf.min()) <= 0.0:
+            acc = qdd.tolist()
+            new = [v[j] + h * acc[j] for j in rng_n]
+            for j in rng_n:
+                if not st[j] and v[j] * new[j] > 0.0:
+                    continue  # slipping on in the same direction
                 if m_diag is None:
-                    m_diag = np.diag(pin.crba(model, data, q)).tolist()
-                for j in np.flatnonzero(stuck | (buf <= 0.0)).tolist():
-                    # net non-friction torque on joint j (per-joint estimate with M_jj)
-                    net = float(tau_f[j]) + m_diag[j] * float(qdd[j])
-                    if stuck[j] and not ts_neg[j] <= net <= ts_pos[j]:
-                        ts = ts_pos[j] if net > 0.0 else ts_neg[j]
-                        nxt[j] = h * (net - ts) / m_diag[j]   # breaks away
-                        stuck[j] = False
-                        hold[j] = 0.0
-                    else:  # sticks (or reaches / crosses zero and is caught)
-                        nxt[j] = 0.0
-                        stuck[j] = True
-                        hold[j] = min(max(net, ts_neg[j]), ts_pos[j])
-            qd[:] = nxt
+                    m_diag = pin.crba(model, data, q).diagonal().tolist()
+                changed = True
+                # net non-friction torque on joint j (per-joint estimate with M_jj)
+                net = tf[j] + m_diag[j] * acc[j]
+                if st[j] and not tsn[j] <= net <= tsp[j]:
+                    ts = tsp[j] if net > 0.0 else tsn[j]
+                    new[j] = h * (net - ts) / m_diag[j]   # breaks away
+                    st[j] = False
+                    hd[j] = 0.0
+                else:  # sticks (or reaches / crosses zero and is caught)
+                    new[j] = 0.0
+                    st[j] = True
+                    hd[j] = tsn[j] if net < tsn[j] else (tsp[j] if net > tsp[j] else net)
+            qd[:] = new
             np.multiply(qd, h, out=buf)
             q += buf
+        if changed:
+            stuck[:] = st
+            hold[:] = hd
         return qdd_true
 
     def energy(self) -> float:
