@@ -34,9 +34,10 @@ A dedicated thread steps the plant every 1/``rate_hz`` (1 kHz) in a
 counted and logged; not an executor timer) and publishes ``/joint_states`` and ``/clock``
 (sensor-data QoS; the node is the simulation's time source). The executor thread delivers
 ``/effort_controller/commands`` to the component, which applies the newest command and zero
-torque, with a warning, when commands stop for longer than ``command_timeout``. Parameters: the
-``puma_sim`` section (``PUMA_SIM_SCHEMA``), declared with descriptors and validated (exit code
-1 on a bad value). rclpy is imported only in ``main``.
+torque, with a warning, when commands stop for longer than ``command_timeout``. The plant is the
+runner's (`scenario.build_plant`): the realistic world by default, with its I/O latency.
+Parameters: the ``puma_sim`` section (``PUMA_SIM_SCHEMA``), declared with descriptors and
+validated (exit code 1 on a bad value). rclpy is imported only in ``main``.
 """
 
 from __future__ import annotations

@@ -169,8 +169,8 @@ class PumaSimulator:
 
     Friction is a `FrictionModel` (smooth, integrated explicitly) or a `StickSlipFriction`.
     For the latter each substep applies a Karnopp-style event rule per joint, with the diagonal
-    M_jj(q) of the mass matrix (evaluated once per step, only when an event occurs) as the
-    joint's effective inertia:
+    M_jj(q) of the mass matrix (evaluated when an event occurs, at most every 10 steps: it
+    changes little in 10 ms) as the joint's effective inertia:
     a slipping joint whose velocity would cross (or reach) zero is stopped and sticks; a stuck
     joint (q̇_j = 0) is held by the friction torque τ_hold = τ_hold + M_jj·q̈_j (the net
     non-friction torque, refined every substep) as long as that lies within the breakaway
@@ -354,6 +354,8 @@ class PumaSimulator:
         # stick-slip state: joints at rest start stuck, held by zero friction
         self._stuck = qd == 0.0
         self._hold = np.zeros(self.n)
+        self._m_diag: list[float] | None = None
+        self._m_diag_step = 0
         # drive velocity estimator state: last counted position, filter output
         self._q_counted = self._count(q)
         self._v_filtered = qd.copy()
@@ -519,6 +521,13 @@ class PumaSimulator:
                                tau_applied, q_start, qd_start, tau_command, effort)
         return self._state
 
+    def _mass_diagonal(self, q: np.ndarray) -> list[float]:
+        """Return diag M(q) (kg·m²) as a list, re-evaluated at most every 10 steps."""
+        if self._m_diag is None or self._step - self._m_diag_step >= 10:
+            self._m_diag = pin.crba(self.model, self.data, q).diagonal().tolist()
+            self._m_diag_step = self._step
+        return self._m_diag
+
     def _stick_slip_substeps(self, tau_applied: np.ndarray) -> np.ndarray:
         """Integrate one step with stick-slip friction (event rule, class docstring); q̈₀."""
         # Scalar Python per joint: for 6 joints far cheaper than a dozen numpy calls.
@@ -527,7 +536,6 @@ class PumaSimulator:
         cp, cn, b, rm1, tsp, tsn, ivs = self._ss_coeffs
         stuck, hold = self._stuck, self._hold  # numpy (n,) bool / float, state across steps
         st, hd = stuck.tolist(), hold.tolist()
-        ta = tau_applied.tolist()
         n = self.n
         rng_n = range(n)
         exp = math.exp
@@ -547,7 +555,7 @@ class PumaSimulator:
                 elif x < 0.0:
                     y = x * ivs
                     tf[j] = cn[j] * (1.0 + rm1[j] * exp(-y * y)) + b[j] * x
-            qdd = pin.aba(model, data, q, qd, np.subtract(ta, tf))
+            qdd = pin.aba(model, data, q, qd, np.subtract(tau_applied, tf))
             if qdd_true is None:
                 qdd_true = qdd
             acc = qdd.tolist()
@@ -556,7 +564,7 @@ class PumaSimulator:
                 if not st[j] and v[j] * new[j] > 0.0:
                     continue  # slipping on in the same direction
                 if m_diag is None:
-                    m_diag = pin.crba(model, data, q).diagonal().tolist()
+                    m_diag = self._mass_diagonal(q)
                 changed = True
                 # net non-friction torque on joint j (per-joint estimate with M_jj)
                 net = tf[j] + m_diag[j] * acc[j]
