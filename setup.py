@@ -1,10 +1,28 @@
 """ament_python package setup for inverse_dynamics_learner (also pip-installable)."""
 
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
+from setuptools.command.build_py import build_py
 
 package_name = 'inverse_dynamics_learner'
+#: Shipped twice: in share/<pkg>/config/ (colcon, ROS launch) and as package data
+#: inverse_dynamics_learner/config/ (found by inverse_dynamics_learner.resources after any
+#: pip install, also --target and wheels, where share/ may be elsewhere or missing).
+CONFIG_FILES = sorted(glob('config/*.yaml') + glob('config/*.urdf'))
+
+
+class BuildPyWithConfig(build_py):
+    """build_py that also copies config/*.yaml and config/*.urdf into the package."""
+
+    def run(self):
+        """Build the modules, then add the config files as package data."""
+        super().run()
+        target = Path(self.build_lib) / package_name / 'config'
+        self.mkpath(str(target))
+        for source in CONFIG_FILES:
+            self.copy_file(source, str(target / Path(source).name))
 
 setup(
     name=package_name,
@@ -14,10 +32,11 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
-        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.urdf')),
+        ('share/' + package_name + '/config', CONFIG_FILES),
     ],
     package_data={'sim_node': ['data/*'], 'inverse_dynamics_learner': ['data/*']},
     include_package_data=True,
+    cmdclass={'build_py': BuildPyWithConfig},
     python_requires='>=3.11',
     install_requires=[
         'numpy>=1.26',

@@ -42,15 +42,22 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from inverse_dynamics_learner import resources
 from inverse_dynamics_learner.learner_component import LearnerComponent
 from inverse_dynamics_learner.learner_config import build_learner
 from inverse_dynamics_learner.priors import RigidBodyPrior, ZeroPrior
 
-#: The Puma 560 URDF in a source checkout (installed packages use share/<pkg>/config/).
-SOURCE_URDF = Path(__file__).resolve().parents[1] / 'config' / 'puma560.urdf'
+#: The shipped Puma 560 URDF, found by :mod:`resources` (package data after a plain ``pip
+#: install``, ``config/`` of a source checkout, or ``share/<pkg>/config/``).
+SOURCE_URDF = resources.config_path_or_default('puma560.urdf')
 #: The a-priori Puma 560 (10 % parameter error, seed 0; ``python -m sim_node.urdf --a-priori``)
-#: that the learner uses as its prior when ``urdf_path`` is empty.
-SOURCE_APRIORI_URDF = SOURCE_URDF.with_name('puma560_apriori.urdf')
+#: that the learner uses as its prior when ``urdf_path`` is empty (found like ``SOURCE_URDF``).
+SOURCE_APRIORI_URDF = resources.config_path_or_default('puma560_apriori.urdf')
+
+
+def apriori_urdf() -> Path:
+    """Return the shipped a-priori Puma URDF (FileNotFoundError naming the places looked)."""
+    return resources.config_file('puma560_apriori.urdf')
 
 
 def urdf_prior(params: Mapping[str, Any], default_urdf: str | Path | None = None) -> Any:
@@ -69,6 +76,8 @@ def urdf_prior(params: Mapping[str, Any], default_urdf: str | Path | None = None
     if not path:
         raise ValueError("learner.urdf_path must name the robot's URDF for prior "
                          f"{params['prior']!r} (or set prior: none)")
+    if not Path(path).is_file():
+        raise ValueError(f'learner.urdf_path must name an existing URDF file, got {path!r}')
     full = params['prior'] == 'full'
     armature = list(params['prior_armature']) or None
     prior = RigidBodyPrior(path, mode=params['prior'],
