@@ -57,6 +57,8 @@ Example::
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping
+import contextlib
+import dataclasses
 from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 import io
@@ -88,6 +90,8 @@ from mcap.records import (
 )
 from mcap.stream_reader import StreamReader
 from mcap.writer import MCAP0_MAGIC
+import numpy as np
+from rosbags.interfaces import Nodetype
 from rosbags.typesys import get_types_from_idl, get_types_from_msg, get_typestore, Stores
 
 from .ros_messages import (
@@ -109,6 +113,7 @@ __all__ = [
     'BagSummary',
     'McapRecorder',
     'QosProfile',
+    'ReadStats',
     'RecordedMessage',
     'TopicSummary',
     'qos_yaml',
@@ -735,36 +740,140 @@ class BagSummary(NamedTuple):
     metadata: dict[str, dict[str, str]]
 
 
+@dataclass
+class ReadStats:
+    """
+    What :func:`read_messages` met on the way (filled while it iterates; all counts per topic).
+
+    ``topics``: every topic of the log -> [type name, message count] (from the summaries, or
+    counted while streaming a file without one); ``fallback_decoded``: messages that ``rosbags``
+    refused and ``mcap_ros2`` decoded; ``skipped``: messages neither decoder could read;
+    ``skipped_channels``: topics skipped whole (no usable definition or encoding) -> why;
+    ``truncated``: files whose end is missing (read up to their last complete record).
+    """
+
+    topics: dict[str, list[Any]] = dataclasses.field(default_factory=dict)
+    fallback_decoded: dict[str, int] = dataclasses.field(default_factory=dict)
+    skipped: dict[str, int] = dataclasses.field(default_factory=dict)
+    skipped_channels: dict[str, str] = dataclasses.field(default_factory=dict)
+    truncated: list[str] = dataclasses.field(default_factory=list)
+
+    def count_topic(self, topic: str, typename: str, count: int) -> None:
+        """Add ``count`` messages of ``typename`` on ``topic`` to :attr:`topics`."""
+        entry = self.topics.setdefault(topic, [typename, 0])
+        entry[1] += count
+
+    def topics_of_type(self, typename: str) -> dict[str, int]:
+        """Return {topic: message count} of the topics of ``typename``."""
+        return {t: n for t, (ty, n) in sorted(self.topics.items()) if ty == typename}
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the counts as plain JSON types (for reports)."""
+        return {'fallback_decoded': dict(self.fallback_decoded), 'skipped': dict(self.skipped),
+                'skipped_channels': dict(self.skipped_channels),
+                'truncated_files': list(self.truncated)}
+
+
 def _mcap_files(path: Path) -> list[Path]:
+    """
+    Return the MCAP files of ``path`` in reading order: the file, or a bag directory's files.
+
+    A directory with ``metadata.yaml`` gives its ``relative_file_paths`` (split bags, in
+    order); one without (split files that need ``ros2 bag reindex``) gives its ``*.mcap`` in
+    name order, each read on its own (from its summary, else by streaming it).
+    """
     if path.is_dir():
-        files = sorted(path.glob('*.mcap'))
+        files = sorted(path.glob('*.mcap'), key=_split_order)
         meta = path / 'metadata.yaml'
         if meta.exists():
             from ruamel.yaml import YAML
 
-            info = YAML(typ='safe', pure=True).load(meta.read_text())
-            rel = info.get('rosbag2_bagfile_information', {}).get('relative_file_paths', [])
+            try:
+                info = YAML(typ='safe', pure=True).load(meta.read_text()) or {}
+                rel = (info.get('rosbag2_bagfile_information') or {}).get(
+                    'relative_file_paths') or []
+            except Exception as exc:  # unreadable metadata: use the files that are there
+                _log.warning('%s: unreadable metadata.yaml (%s); reading its *.mcap files',
+                             path, type(exc).__name__)
+                rel = []
             listed = [path / Path(x).name for x in rel if str(x).endswith('.mcap')]
-            if listed:
-                files = [f for f in listed if f.exists()]
+            if listed and all(f.exists() for f in listed):
+                files = listed
         if not files:
-            raise ValueError(f'path {path} is a directory without .mcap files')
+            other = sorted(p.name for p in path.iterdir() if p.suffix in ('.db3', '.bag'))
+            hint = f' (found {other}: only MCAP storage is read; convert with ' \
+                   "'ros2 bag convert')" if other else ''
+            raise ValueError(f'{path}: a directory without .mcap files{hint}')
         return files
     if not path.exists():
         raise FileNotFoundError(f'no such MCAP file: {path}')
     return [path]
 
 
-class _Decoders:
-    """Per-file decoding: types from the file's own schemas, Jazzy store where they match."""
+def _split_order(path: Path) -> tuple[str, int, str]:
+    """Sort key: ``name_10.mcap`` after ``name_9.mcap`` (rosbag2's split-file names)."""
+    m = re.fullmatch(r'(.*?)(\d+)', path.stem)
+    return (m.group(1), int(m.group(2)), path.name) if m else (path.stem, -1, path.name)
 
-    def __init__(self) -> None:
+
+def _check_mcap(file: Path) -> None:
+    """Raise a one-line ValueError unless ``file`` starts with the MCAP magic."""
+    with open(file, 'rb') as fh:
+        head = fh.read(len(MCAP0_MAGIC))
+    if not head:
+        raise ValueError(f'{file}: empty file (0 bytes), not an MCAP log')
+    if head != MCAP0_MAGIC:
+        raise ValueError(f'{file}: not an MCAP file (starts with {head!r}, expected the '
+                         'MCAP magic b"\\x89MCAP0\\r\\n"; rosbag2 sqlite3 bags are not read)')
+
+
+_DTYPES = {'bool': np.bool_, 'byte': np.uint8, 'char': np.uint8, 'uint8': np.uint8,
+           'int8': np.int8, 'int16': np.int16, 'uint16': np.uint16, 'int32': np.int32,
+           'uint32': np.uint32, 'int64': np.int64, 'uint64': np.uint64,
+           'float32': np.float32, 'float64': np.float64}
+
+
+def _to_store_message(value: Any, store: Any, typename: str) -> Any:
+    """Convert an ``mcap_ros2`` decoded message into the ``rosbags`` class of ``store``."""
+    _consts, fields = store.fielddefs[typename]
+    return store.types[typename](**{
+        name: _to_store_field(getattr(value, name), nodetype, desc, store)
+        for name, (nodetype, desc) in fields})
+
+
+def _to_store_field(value: Any, nodetype: Any, desc: Any, store: Any) -> Any:
+    if nodetype == Nodetype.BASE:
+        return value
+    if nodetype == Nodetype.NAME:
+        return _to_store_message(value, store, desc)
+    (subtype, subdesc), _length = desc
+    if subtype == Nodetype.BASE and subdesc[0] in _DTYPES:
+        dtype = _DTYPES[subdesc[0]]
+        if isinstance(value, (bytes, bytearray, memoryview)):
+            return np.frombuffer(bytes(value), dtype=dtype).copy()
+        return np.asarray(list(value), dtype=dtype)
+    return [_to_store_field(v, subtype, subdesc, store) for v in value]
+
+
+class _Decoders:
+    """
+    Per-file decoding with two decoders.
+
+    ``rosbags`` with the file's own schemas (the Jazzy store where they match) first,
+    ``mcap_ros2`` for what ``rosbags`` refuses.
+    """
+
+    def __init__(self, stats: ReadStats) -> None:
         self._store = get_typestore(Stores.EMPTY)
         self._by_schema: dict[int, tuple[Any, str] | None] = {}
+        self._fallback: dict[int, Any] = {}
+        self._stats = stats
 
     def for_channel(self, schema: Schema | None, channel: Channel) -> tuple[Any, str] | None:
-        """Return (typestore, typename) to decode the channel, or None to skip it."""
+        """Return (typestore or None, typename) to decode the channel, or None to skip it."""
         if channel.message_encoding != 'cdr' or schema is None:
+            self._skip_channel(channel, f'message encoding {channel.message_encoding!r}'
+                               if channel.message_encoding != 'cdr' else 'no schema')
             return None
         if schema.id in self._by_schema:
             return self._by_schema[schema.id]
@@ -790,16 +899,67 @@ class _Decoders:
                         store.register(types)
                     result = (store, name) if name in store.fielddefs else None
             except Exception as exc:  # unparsable definition: fall back below
-                _log.warning('cannot parse schema %s: %s', name, exc)
+                _log.info('rosbags cannot parse schema %s (%s); trying mcap_ros2',
+                          name, type(exc).__name__)
             if result is None and name in TYPESTORE.fielddefs:
                 result = (TYPESTORE, name)
+            if result is None and text.strip() and self._mcap_ros2(schema) is not None:
+                result = (None, name)  # mcap_ros2 only; messages are its dynamic objects
         if result is None:
-            _log.warning('skipping channel %s: no usable definition of %s', channel.topic, name)
+            self._skip_channel(channel, f'no usable definition of {name}')
         self._by_schema[schema.id] = result
         return result
 
+    def _skip_channel(self, channel: Channel, why: str) -> None:
+        if channel.topic not in self._stats.skipped_channels:
+            _log.warning('skipping topic %s: %s', channel.topic, why)
+            self._stats.skipped_channels[channel.topic] = why
 
-def _iter_file(fh: io.BufferedReader, topics: set[str] | None, path: Path,
+    def _mcap_ros2(self, schema: Schema) -> Any:
+        if schema.id not in self._fallback:
+            try:
+                from mcap_ros2.decoder import DecoderFactory
+
+                with contextlib.redirect_stdout(io.StringIO()):  # its parser prints errors
+                    self._fallback[schema.id] = DecoderFactory().decoder_for('cdr', schema)
+            except Exception as exc:
+                _log.info('mcap_ros2 cannot use schema %s either (%s)', schema.name, exc)
+                self._fallback[schema.id] = None
+        return self._fallback[schema.id]
+
+    def decode(self, dec: tuple[Any, str], schema: Schema, topic: str, data: bytes) -> Any:
+        """Return the decoded message, or None (counted in the stats) if no decoder reads it."""
+        store, typename = dec
+        first_error: Exception | None = None
+        if store is not None:
+            try:
+                return store.deserialize_cdr(data, typename)
+            except Exception as exc:
+                first_error = exc
+        fallback = self._mcap_ros2(schema)
+        if fallback is not None:
+            try:
+                value = fallback(data)
+                if store is None:
+                    return value
+                msg = _to_store_message(value, store, typename)
+                if self._stats.fallback_decoded.get(topic, 0) == 0:
+                    _log.warning('%s: rosbags refused a %s message (%s); decoded with '
+                                 'mcap_ros2 instead (counted in fallback_decoded)',
+                                 topic, typename, first_error)
+                self._stats.fallback_decoded[topic] = \
+                    self._stats.fallback_decoded.get(topic, 0) + 1
+                return msg
+            except Exception as exc:
+                first_error = first_error or exc
+        if self._stats.skipped.get(topic, 0) == 0:
+            _log.warning('%s: cannot decode a %s message (%s); skipped (counted in skipped)',
+                         topic, typename, first_error)
+        self._stats.skipped[topic] = self._stats.skipped.get(topic, 0) + 1
+        return None
+
+
+def _iter_file(fh: io.BufferedReader, topics: set[str] | None, path: Path, stats: ReadStats,
                ) -> Iterator[tuple[Schema | None, Channel, Message]]:
     reader = make_reader(fh)
     try:
@@ -807,13 +967,18 @@ def _iter_file(fh: io.BufferedReader, topics: set[str] | None, path: Path,
     except Exception:
         summary = None
     if summary is not None and summary.chunk_indexes:
+        counts = summary.statistics.channel_message_counts if summary.statistics else {}
+        for cid, channel in summary.channels.items():
+            schema = summary.schemas.get(channel.schema_id)
+            stats.count_topic(channel.topic, schema.name if schema else '', counts.get(cid, 0))
         yield from reader.iter_messages(topics=sorted(topics) if topics is not None else None,
                                         log_time_order=True)
         return
-    # no summary (interrupted file): stream, keeping every complete chunk
+    # no summary (interrupted file, or split files that need reindexing): stream it
     fh.seek(0)
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
+    seen = 0
     records = StreamReader(fh, skip_magic=False).records
     while True:
         try:
@@ -821,64 +986,94 @@ def _iter_file(fh: io.BufferedReader, topics: set[str] | None, path: Path,
         except StopIteration:
             return
         except Exception as exc:
-            _log.warning('%s ends in an incomplete record (%s); read up to the last complete '
-                         'chunk', path, type(exc).__name__)
+            _log.warning('%s is truncated (%s): read the %s messages up to its last complete '
+                         'record', path, type(exc).__name__, seen)
+            stats.truncated.append(str(path))
             return
         if isinstance(record, Schema):
             schemas[record.id] = record
         elif isinstance(record, Channel):
             channels[record.id] = record
+            schema = schemas.get(record.schema_id)
+            stats.count_topic(record.topic, schema.name if schema else '', 0)
         elif isinstance(record, Message):
             channel = channels.get(record.channel_id)
-            if channel is None or (topics is not None and channel.topic not in topics):
+            if channel is None:
+                continue
+            stats.topics[channel.topic][1] += 1
+            seen += 1
+            if topics is not None and channel.topic not in topics:
                 continue
             yield schemas.get(channel.schema_id), channel, record
 
 
-def read_messages(path: str | os.PathLike[str],
-                  topics: Iterable[str] | None = None) -> Iterator[RecordedMessage]:
+def read_messages(path: str | os.PathLike[str], topics: Iterable[str] | None = None,
+                  stats: ReadStats | None = None) -> Iterator[RecordedMessage]:
     """
     Yield (topic, typename, log_time_ns, msg) from a ROS 2 MCAP file or rosbag2 directory.
 
-    Messages come in log-time order (file order for a file without summary, which is read up
-    to its last complete chunk). Decoding uses ``rosbags`` with the definitions embedded in
-    the file, so bags from ``ros2 bag record`` work; topics that are not asked for, or whose
-    type cannot be decoded, are skipped (logged), never fatal. ``topics=None`` reads all.
+    Reads single files, bag folders with ``metadata.yaml`` (split bags in the listed order)
+    and folders of split files without metadata. Messages come in log-time order per file
+    (file order for a file without summary, which is streamed). Decoding uses ``rosbags``
+    with the definitions embedded in the file, so bags from ``ros2 bag record`` work; a
+    message ``rosbags`` refuses (e.g. trailing bytes after the CDR content) is decoded by
+    ``mcap_ros2`` into the same ``rosbags`` class, else skipped; topics whose type neither
+    can decode are skipped. A truncated file yields what it holds, with one warning. All of
+    this is never fatal and is counted in ``stats`` (a :class:`ReadStats`, filled while
+    iterating). An empty, garbage or non-MCAP file raises a one-line ValueError.
+    ``topics=None`` reads all.
     """
     wanted = None
     if topics is not None:
         if isinstance(topics, str):
             raise ValueError('topics must be an iterable of topic names, not a str')
         wanted = set(topics)
-    for file in _mcap_files(Path(path)):
-        decoders = _Decoders()
+    stats = stats if stats is not None else ReadStats()
+    files = _mcap_files(Path(path))
+    for file in files:
+        _check_mcap(file)
+    for file in files:
+        decoders = _Decoders(stats)
         with open(file, 'rb') as fh:
-            for schema, channel, message in _iter_file(fh, wanted, file):
+            for schema, channel, message in _iter_file(fh, wanted, file, stats):
                 dec = decoders.for_channel(schema, channel)
                 if dec is None:
                     continue
-                store, typename = dec
-                msg = store.deserialize_cdr(message.data, typename)
-                yield RecordedMessage(channel.topic, typename, message.log_time, msg)
+                msg = decoders.decode(dec, schema, channel.topic, message.data)
+                if msg is not None:
+                    yield RecordedMessage(channel.topic, dec[1], message.log_time, msg)
 
 
 def summarize(path: str | os.PathLike[str]) -> BagSummary:
-    """Return the header, per-topic counts, time range and metadata of a finished MCAP file."""
-    with open(Path(path), 'rb') as fh:
-        reader = make_reader(fh)
-        header = reader.get_header()
-        summary = reader.get_summary()
-        if summary is None or summary.statistics is None:
-            raise ValueError(f'{path} has no summary/statistics (interrupted recording?)')
-        stats = summary.statistics
-        topics = {}
-        for cid, ch in summary.channels.items():
-            schema = summary.schemas.get(ch.schema_id)
-            topics[ch.topic] = TopicSummary(
-                schema.name if schema else '', stats.channel_message_counts.get(cid, 0),
-                ch.metadata.get('offered_qos_profiles', ''),
-                ch.metadata.get('topic_type_hash', ''))
-        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        return BagSummary(header.profile, header.library, topics, stats.message_count,
-                          stats.message_start_time, stats.message_end_time, stats.chunk_count,
-                          {c.compression for c in summary.chunk_indexes}, metadata)
+    """
+    Return the header, per-topic counts, time range and metadata of a finished MCAP file.
+
+    Raises ValueError (one line) for a file that is not MCAP, or has no readable summary
+    (an interrupted recording: read it with :func:`read_messages`).
+    """
+    path = Path(path)
+    _check_mcap(path)
+    try:
+        with open(path, 'rb') as fh:
+            reader = make_reader(fh)
+            header = reader.get_header()
+            summary = reader.get_summary()
+            if summary is None or summary.statistics is None:
+                raise ValueError(f'{path} has no summary/statistics (interrupted recording?)')
+            stats = summary.statistics
+            topics = {}
+            for cid, ch in summary.channels.items():
+                schema = summary.schemas.get(ch.schema_id)
+                topics[ch.topic] = TopicSummary(
+                    schema.name if schema else '', stats.channel_message_counts.get(cid, 0),
+                    ch.metadata.get('offered_qos_profiles', ''),
+                    ch.metadata.get('topic_type_hash', ''))
+            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    except ValueError:
+        raise
+    except Exception as exc:  # mcap's EndOfFile, RecordLengthLimitExceeded, struct errors...
+        raise ValueError(f'{path} has no readable summary ({type(exc).__name__}: truncated or '
+                         'damaged file?)') from None
+    return BagSummary(header.profile, header.library, topics, stats.message_count,
+                      stats.message_start_time, stats.message_end_time, stats.chunk_count,
+                      {c.compression for c in summary.chunk_indexes}, metadata)
