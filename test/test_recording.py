@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from collections import Counter, defaultdict
 import io
+import logging
 from pathlib import Path
 import warnings
 
@@ -43,6 +44,7 @@ from inverse_dynamics_learner.recording import (
     QOS_PROFILES,
     qos_yaml,
     read_messages,
+    ReadStats,
     summarize,
 )
 from mcap.exceptions import EndOfFile
@@ -374,3 +376,129 @@ def test_channels_without_usable_schema_are_skipped(tmp_path):
         w.finish()
     got = list(read_messages(path))
     assert [(g.topic, rm.parse_clock(g.msg)) for g in got] == [('/clock', k) for k in range(3)]
+
+
+# --------------------------------------------------------------------------- robust reading
+
+REAL_BAGS = Path(__file__).resolve().parents[1] / '..' / 'shared' / 'testdata' / 'rosbag2'
+BAG_ENTRIES = ['only_topics.mcap', 'topics_and_services.mcap', 'talker', 'wbag',
+               'multiple_files', 'cdr_test']
+
+
+def _raw_counts(files):
+    """Independent count: Message records per topic, by mcap's plain stream reader."""
+    counts = Counter()
+    for file in files:
+        channels = {}
+        with open(file, 'rb') as fh:
+            for record in StreamReader(fh).records:
+                if type(record).__name__ == 'Channel':
+                    channels[record.id] = record.topic
+                    counts[record.topic] += 0  # topics without messages are listed too
+                elif type(record).__name__ == 'Message':
+                    counts[channels[record.channel_id]] += 1
+    return counts
+
+
+@pytest.mark.parametrize('entry', BAG_ENTRIES)
+def test_real_rosbag2_bags_are_read_completely(entry):
+    """Bags written by rosbag2 itself: every message of every decodable topic, in order."""
+    if not REAL_BAGS.is_dir():
+        pytest.skip(f'real rosbag2 test bags not found at {REAL_BAGS.resolve()} '
+                    '(CI has shared/ beside the clone)')
+    path = REAL_BAGS / entry
+    files = sorted(path.glob('*.mcap')) if path.is_dir() else [path]
+    raw = _raw_counts(files)
+    stats = ReadStats()
+    got = list(read_messages(path, stats=stats))
+    decoded = Counter(m.topic for m in got)
+    assert {t: n for t, (_ty, n) in stats.topics.items()} == dict(raw)
+    assert dict(decoded) == {t: n for t, n in raw.items()
+                             if n and t not in stats.skipped_channels}
+    assert sum(decoded.values()) > 0 and not stats.skipped and not stats.truncated
+    assert set(stats.skipped_channels) <= {t for t in raw if '_service_event' in t}
+    meta = path / 'metadata.yaml' if path.is_dir() else None
+    if meta is not None and meta.exists():
+        info = YAML(typ='safe').load(meta.read_text())['rosbag2_bagfile_information']
+        listed = {e['topic_metadata']['name']: e['message_count']
+                  for e in info['topics_with_message_count']}
+        assert {t: raw[t] for t in listed} == listed
+    for topic in decoded:  # per topic, log times never go back (across split files too)
+        times = [m.log_time_ns for m in got if m.topic == topic]
+        assert times == sorted(times)
+
+
+def _js_bytes(k):
+    msg = rm.joint_state(1000 + k, ['a', 'b'], np.array([k, -k], float), np.array([1.0, 2.0]),
+                         np.array([0.5 * k, 3.0]))
+    return msg, rm.serialize_cdr(msg, rm.JOINT_STATE)
+
+
+def test_a_message_rosbags_refuses_is_decoded_by_mcap_ros2(tmp_path):
+    path = tmp_path / 'trailing.mcap'
+    topics = {'/a/joint_states': (rm.JOINT_STATE, 'sensor_data'),
+              '/b/joint_states': (rm.JOINT_STATE, 'sensor_data')}
+    with McapRecorder(path, topics) as rec:
+        for k in range(20):
+            msg, data = _js_bytes(k)
+            rec.write('/a/joint_states', msg, 1000 + k)
+            rec.write_serialized('/b/joint_states', data + bytes(8), 1000 + k)
+    with pytest.raises(Exception, match='size mismatch'):  # not vacuous: rosbags refuses
+        rm.TYPESTORE.deserialize_cdr(_js_bytes(0)[1] + bytes(8), rm.JOINT_STATE)
+    stats = ReadStats()
+    got = list(read_messages(path, stats=stats))
+    assert stats.fallback_decoded == {'/b/joint_states': 20} and not stats.skipped
+    a = [m.msg for m in got if m.topic == '/a/joint_states']
+    b = [m.msg for m in got if m.topic == '/b/joint_states']
+    assert len(a) == len(b) == 20
+    for x, y in zip(a, b, strict=True):  # same classes and values as the clean decode
+        assert type(x) is type(y) and rm.serialize(x) == rm.serialize(y)
+
+
+def test_a_message_no_decoder_reads_is_skipped_and_counted(tmp_path):
+    path = tmp_path / 'bad_payload.mcap'
+    with McapRecorder(path, {'/js': (rm.JOINT_STATE, 'sensor_data')}) as rec:
+        for k in range(5):
+            data = _js_bytes(k)[1]
+            rec.write_serialized('/js', data if k != 2 else data[:10], 1000 + k)
+    stats = ReadStats()
+    got = list(read_messages(path, stats=stats))
+    assert [m.log_time_ns for m in got] == [1000, 1001, 1003, 1004]
+    assert stats.skipped == {'/js': 1}
+
+
+@pytest.mark.parametrize('keep', [0.6, 0.1, 200])
+def test_a_truncated_file_yields_a_prefix_with_one_warning(run_file, tmp_path, caplog, keep):
+    path, expected = run_file
+    raw = path.read_bytes()
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(raw[:keep if isinstance(keep, int) else int(keep * len(raw))])
+    stats = ReadStats()
+    with caplog.at_level(logging.WARNING, logger='inverse_dynamics_learner.recording'):
+        got = list(read_messages(cut, stats=stats))
+    assert len([r for r in caplog.records if r.levelno >= logging.WARNING]) == 1
+    assert stats.truncated == [str(cut)]
+    want = [(topic, t, rm.serialize(m)) for topic, t, m in expected][: len(got)]
+    assert [(g.topic, g.log_time_ns, rm.serialize(g.msg)) for g in got] == want
+    if keep == 200:
+        assert got == []
+    with pytest.raises(ValueError, match='no readable summary|no summary'):
+        summarize(cut)
+
+
+@pytest.mark.parametrize('content, what', [(b'', 'empty file'), (b'\x00' * 64, 'not an MCAP'),
+                                           (b'#ROSBAG V2.0\n' * 4, 'not an MCAP')])
+def test_empty_and_non_mcap_files_are_one_line_errors(tmp_path, content, what):
+    bad = tmp_path / 'bad.mcap'
+    bad.write_bytes(content)
+    for call in (lambda: list(read_messages(bad)), lambda: summarize(bad)):
+        with pytest.raises(ValueError, match=what) as info:
+            call()
+        assert '\n' not in str(info.value) and str(bad) in str(info.value)
+
+
+def test_a_sqlite_bag_directory_is_named(tmp_path):
+    (tmp_path / 'bag').mkdir()
+    (tmp_path / 'bag' / 'bag_0.db3').write_bytes(b'SQLite format 3\x00')
+    with pytest.raises(ValueError, match=r'bag_0\.db3.*ros2 bag convert'):
+        list(read_messages(tmp_path / 'bag'))

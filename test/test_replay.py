@@ -170,7 +170,7 @@ def test_cli_writes_report_plot_and_a_loadable_model(run, tmp_path, capsys):
 
 
 def test_cli_reports_a_missing_log(tmp_path, capsys):
-    assert main(['replay', str(tmp_path / 'none.mcap'), '--out', str(tmp_path)]) == 1
+    assert main(['replay', str(tmp_path / 'none.mcap'), '--out', str(tmp_path)]) == 2
     assert 'none.mcap' in capsys.readouterr().err
 
 
