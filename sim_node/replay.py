@@ -275,7 +275,7 @@ def _not_found(path: Any, topic: str, stats: ReadStats) -> ValueError:
     listed = ', '.join(f'{t} ({n} messages)' for t, n in found.items()) or 'none'
     others = [t for t in sorted(stats.topics) if t not in found]
     shown = ', '.join(others[:12]) + (f', ... ({len(others)} in all)' if len(others) > 12 else '')
-    more = f'; other topics: {shown}' if others else '; the log has no topics'
+    more = f'; other topics: {shown}' if others else '' if found else '; the log has no topics'
     return ValueError(f'{path}: no {topic} messages to learn from; sensor_msgs/msg/JointState '
                       f'topics in the log: {listed}{more} (choose one with --topic)')
 

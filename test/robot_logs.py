@@ -198,7 +198,7 @@ ARMS = ('left_arm', 'right_arm')
 GRIPPERS = ('left_gripper', 'right_gripper')
 
 
-def seven_joint_bag(path: str | Path, duration_s: float = 10.0) -> dict[str, Any]:
+def seven_joint_bag(path: str | Path, duration_s: float = 30.0) -> dict[str, Any]:
     """
     Write a two-arm robot's log as ``ros2 bag record`` would hold it (one MCAP file).
 
