@@ -55,11 +55,6 @@ SOURCE_URDF = resources.config_path_or_default('puma560.urdf')
 SOURCE_APRIORI_URDF = resources.config_path_or_default('puma560_apriori.urdf')
 
 
-def apriori_urdf() -> Path:
-    """Return the shipped a-priori Puma URDF (FileNotFoundError naming the places looked)."""
-    return resources.config_file('puma560_apriori.urdf')
-
-
 def urdf_prior(params: Mapping[str, Any], default_urdf: str | Path | None = None) -> Any:
     """
     Return the prior ``prior(X (N, 3n)) -> (N, n)`` N·m selected by ``params['prior']``.

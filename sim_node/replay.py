@@ -324,6 +324,9 @@ def replay(path: str | PathLike[str], config: params.Config | None = None,
 
     def setup(msg: Any) -> None:
         log_names = [str(n) for n in msg.name]
+        if not log_names:
+            raise ValueError(f'{topic}: its JointState messages carry no joint names; replay '
+                             'maps joints by name')
         if len(msg.effort) == 0:
             raise ValueError(f'{topic}: its JointState messages carry no effort (empty effort '
                              'array); replay learns from the measured joint torques in effort')
