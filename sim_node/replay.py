@@ -29,9 +29,10 @@
 """
 Train the learner offline from a recorded ROS 2 MCAP log and report its prediction error.
 
-``replay`` reads ``/joint_states`` (and ``/reference`` when present) from any ROS 2 MCAP file or
-rosbag2 directory, ours or one recorded with ``ros2 bag record`` on a robot (joints are mapped
-by name, in any order), and drives a :class:`LearnerComponent` in log order exactly as the
+``replay`` reads a ``sensor_msgs/JointState`` topic (``/joint_states`` by default, and
+``/reference`` when present) from any ROS 2 MCAP file or rosbag2 directory, ours or one recorded
+with ``ros2 bag record`` on any robot (joints are mapped by name, in any order; ``joints``
+chooses and orders a subset), and drives a :class:`LearnerComponent` in log order exactly as the
 runner does: per 1 ms step the runner delivers ``/joint_states(t)``, then ``/reference(t)``,
 then runs the learner tick at ``t``; so before a message with log time ``m`` is delivered every
 pending tick ``T < m`` runs (ticks at the multiples of the learner period), and after the last
@@ -41,16 +42,19 @@ same ``/feedforward``).
 
 Configuration: ``--config`` (a params YAML), else the config the runner stored in the MCAP
 (``custom_data['invdyn.config']`` of the rosbag2 metadata), else the defaults; ``--set``
-overrides apply last. The prior: for a log that carries the runner's config (or with
-``prior_from='simulation'``), the runner's perturbed a-priori Puma model (same ``model_seed``,
-``model_error``, friction); otherwise the URDF prior of the ``learner`` node (``urdf_path``,
-default ``config/puma560.urdf``).
+overrides apply last. The prior: ``prior='none'`` learns from scratch on the log's joints;
+``urdf=`` the robot's URDF (its joints looked up in the log by name); else, for a log that
+carries the runner's config (or with ``prior_from='simulation'``), the runner's perturbed
+a-priori Puma model (same ``model_seed``, ``model_error``, friction); otherwise the URDF prior
+of the ``learner`` node (``urdf_path``, default the shipped ``puma560_apriori.urdf``).
 
 The error report compares, at every learner tick, the torque predicted for the sample about to
-be learned (before learning it: the online error) with the recorded effort, and also the final
-model's and the prior's predictions over all samples: RMS per joint (N·m), RMS over time in
-1 s windows; ``write_outputs`` writes ``replay.json``, ``replay.png`` and the model (.npz) that
-the ``learner`` node loads with ``model_path``.
+be learned (before learning it: the prequential, online error) with the recorded effort, and
+also the final model's and the prior's predictions over all samples: RMS (N·m) and nMSE per
+joint, and per 1 s window; the last 20 % of the samples are also predicted by a copy of the
+learner frozen before them, next to the prior alone (held-out). ``write_outputs`` writes
+``replay.json`` (keys in docs/replay.md), ``replay.png`` and the model (.npz) that the
+``learner`` node loads with ``model_path``.
 
 Example::
 
@@ -198,7 +202,7 @@ def _urdf_joint_names(urdf: str | PathLike[str]) -> list[str]:
 
 
 def _learner_params(config: params.Config, names: list[str], prior: str | None,
-                    urdf: str | PathLike[str] | None, log_names: list[str]) -> dict[str, Any]:
+                    urdf: str | PathLike[str] | None) -> dict[str, Any]:
     """Return the ``learner`` parameters with the joints, prior and URDF of this replay."""
     from inverse_dynamics_learner.learner_config import LEARNER_SCHEMA
 
@@ -331,7 +335,7 @@ def replay(path: str | PathLike[str], config: params.Config | None = None,
             raise ValueError(f'{topic}: its JointState messages carry no effort (empty effort '
                              'array); replay learns from the measured joint torques in effort')
         names = _choose_joints(topic, log_names, config, joints, prior, urdf)
-        learn_p = _learner_params(config, names, prior, urdf, log_names)
+        learn_p = _learner_params(config, names, prior, urdf)
         if prior_from == 'simulation':
             if names != list(config['learner']['joint_names']):
                 raise ValueError(f'the simulation prior is the Puma 560 of the runner: it needs '
