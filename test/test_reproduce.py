@@ -197,3 +197,22 @@ def test_timing_experiment_rejects_bad_checkpoints() -> None:
         rp.timing_experiment([100, 50], 10, io.StringIO())
     with pytest.raises(ValueError, match='spgp_retrain_period'):
         rp.timing_experiment([10], 0, io.StringIO())
+
+
+def test_parallel_runs_equal_serial_runs() -> None:
+    """run_all with 2 processes gives bit-identical results to the serial run (same seeds)."""
+    short = ('controller.asterisk.n_rays=1', 'invdyn.record=false', 'invdyn.progress=false',
+             'controller.control=computed_torque', 'learner.model_seed=2',
+             'controller.model_seed=2', 'puma_sim.seed=2')
+    specs = [rp.RunSpec('ct', 'ct', 'full', 2, short + ('learner.learner=none',), 'realistic',
+                        2, 0.3),
+             rp.RunSpec('sogp_full', 'sogp', 'full', 2, short + ('learner.learner=sogp',),
+                        'realistic', 2, 0.3)]
+    serial = rp.run_all(specs, 1, io.StringIO())
+    parallel = rp.run_all(specs, 2, io.StringIO())
+    assert set(serial) == set(parallel) == {s.key for s in specs}
+    for key in serial:
+        for field in ('per_cycle', 'e2_last', 'heldout_rms'):
+            np.testing.assert_array_equal(np.asarray(serial[key][field]),
+                                          np.asarray(parallel[key][field]), err_msg=key)
+        assert serial[key]['samples_learned'] == parallel[key]['samples_learned']
