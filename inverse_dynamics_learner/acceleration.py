@@ -28,30 +28,55 @@
 
 
 """
-Training samples from joint-state messages: causal, delayed local-polynomial acceleration.
+Training samples from joint-state messages: delayed, zero-phase local-polynomial fits.
 
 A learner that only sees ``/joint_states`` (position rad, velocity rad/s, effort N·m) has no
-acceleration measurement.  Differentiating measured velocity at 1 kHz amplifies noise, and a
-causal low-pass filter lags, which pairs a torque with the wrong acceleration.  This module
-instead keeps the last ``2h + 1`` joint states and fits, by least squares on the actual stamps, a
-polynomial of order ``order`` (default 2) to each joint's velocity; the derivative at the *centre*
-of the window is the acceleration estimate there.  Only past data are used (the estimator is
-causal), the estimate has no phase error, and the sample it returns is ``h`` steps old
-(``h`` ms at 1 kHz; 5 ms by default).
+acceleration measurement.  Learning does not need the newest sample, so the estimators here fit,
+by least squares on the actual message stamps, a local polynomial over a window of past
+messages and evaluate it at the window *centre*: no phase error, at the price of a delay of half
+a window.  The torque target is paired with the differentiator's own weights.
 
-Torque pairing: ``effort`` in the joint state stamped t_k is the torque applied over
-[t_{k-1}, t_k] (see CONVENTIONS.md).  The centre acceleration is a symmetric derivative, which for
-a piecewise-constant torque equals the mean of the accelerations of the two steps around t_c; the
-matching target is the mean of the efforts of the messages at t_c and t_{c+1}.  For the noise-free
-simulator this pairing is exact to O(dt²) (tested against the plant's true acceleration).
+:class:`SampleEstimator` (the default) uses a window in SECONDS (``window``, 40 ms by default),
+whatever the message rate, spacing, gaps and drops.  With a linear differentiator
+q̈̂ = Σ_i c_i y_i of the window's samples y_i at stamps t_0 < … < t_{W−1} and a torque τ_k held
+over step k = (t_{k−1}, t_k] (``effort`` of message k, see CONVENTIONS.md), the plant's
+acceleration a(s) enters q̈̂ through a kernel, q̈̂ = ∫ K(s) a(s) ds, and the target with the
+same kernel is τ̂ = Σ_k w_k τ_k, w_k = ∫_{step k} K:
+
+* positions (``source='position'``, the default): q_i = q_0 + q̇_0(t_i − t_0) +
+  ∫ (t_i − s)_+ a(s) ds and Σ c_i = Σ c_i t_i = 0, so K(s) = Σ_i c_i (t_i − s)_+ and
+  w_k = Δt_k · Σ_{i≥k} c_i (t_i − m_k), m_k the midpoint of step k;
+* velocities (``source='velocity'``): q̇_i − q̇_{i−1} = Δt_i·a_i (a_i the mean acceleration of
+  step i), so w_k = Δt_k · Σ_{i≥k} c_i.
+
+Either way Σ_k w_k = 1 exactly when the fit reproduces quadratics (positions) or lines
+(velocities).  For a piecewise-constant acceleration a_k the estimate is exactly q̈̂ = Σ w_k a_k,
+so (q̈̂, τ̂) is a consistent inverse-dynamics pair up to the variation of M(q) and h(q, q̇) over the
+window, and white torque noise is averaged down to std σ·‖w‖₂ instead of σ/√2.  Positions are
+the default source: encoder positions are quantised but not lagged, while a drive's velocity is
+a low-passed difference of them and lags the true velocity (measured in
+``bench/bench_label_noise.py``; see docs/learner.md).  q and q̇ of the sample come from the same
+position fit at the centre (not the raw quantised or lagged message values).
+
+A window with fewer than ``min_messages`` messages, a span shorter than half the window, or a gap
+between consecutive messages longer than ``max_gap`` (default a quarter of the window) yields no
+sample; :attr:`SampleEstimator.skipped` counts why.
+
+:class:`AccelerationEstimator` is the earlier estimator, kept for the deprecated
+``acceleration_half_window`` parameter: 2h + 1 messages, a quadratic fit to the velocities and
+the mean of the two centre efforts as the target (its torque pairing is exact only without
+torque noise and at a constant rate).
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 import math
 
 import numpy as np
+
+SOURCES = ('position', 'velocity')
 
 
 @dataclass(frozen=True)
@@ -83,7 +108,7 @@ class TrainingSample:
 
 class AccelerationEstimator:
     """
-    Ring buffer of joint states giving delayed, zero-phase acceleration estimates.
+    Legacy estimator: 2h + 1 messages, velocity fit, mean of the two centre efforts.
 
     Parameters
     ----------
@@ -204,3 +229,191 @@ class AccelerationEstimator:
             qdd=qdd,
             tau=tau,
         )
+
+
+def _check_state(
+    n: int, scratch: np.ndarray, q: np.ndarray, qd: np.ndarray, effort: np.ndarray
+) -> None:
+    """Copy q, qd, effort into scratch (3, n) or raise ValueError naming the bad field."""
+    for k, (name, value) in enumerate((('q', q), ('qd', qd), ('effort', effort))):
+        arr = np.asarray(value, dtype=float)
+        if arr.shape != (n,):
+            raise ValueError(f'{name} must have shape ({n},), got {arr.shape}')
+        scratch[k] = arr
+    if not math.isfinite(scratch.sum()):
+        for k, name in enumerate(('q', 'qd', 'effort')):
+            if not np.all(np.isfinite(scratch[k])):
+                raise ValueError(f'{name} must be finite, got {scratch[k]}')
+
+
+class SampleEstimator:
+    """
+    Time-windowed, zero-phase training samples from irregularly stamped joint states.
+
+    Parameters
+    ----------
+    n_joints
+        Number of joints n.
+    window
+        Window length T, s (> 0; default 0.04): each sample is fitted to the messages of the last
+        T seconds and is T/2 old.
+    order
+        Polynomial order of the fit (2 or 3; default 3, exact for constant jerk also with
+        irregular stamps).  Velocities use the same order when ``source='velocity'``.
+    source
+        ``'position'`` (default) or ``'velocity'``: the signal differentiated for q̈.
+    min_messages
+        A window with fewer messages gives no sample (>= order + 2; default 8).
+    max_gap
+        Longest allowed gap between consecutive messages in the window, s (default T/4).
+    capacity
+        Messages kept (default 1024: a 40 ms window up to 25 kHz).
+
+    """
+
+    def __init__(
+        self,
+        n_joints: int,
+        window: float = 0.04,
+        order: int = 3,
+        source: str = 'position',
+        min_messages: int = 8,
+        max_gap: float | None = None,
+        capacity: int = 1024,
+    ) -> None:
+        if isinstance(n_joints, bool) or int(n_joints) != n_joints or n_joints < 1:
+            raise ValueError(f'n_joints must be a positive integer, got {n_joints!r}')
+        w = float(window) if np.isscalar(window) else float('nan')
+        if not (math.isfinite(w) and w > 0):
+            raise ValueError(f'window must be a duration > 0 s, got {window!r}')
+        if order not in (2, 3):
+            raise ValueError(f'order must be 2 or 3, got {order!r}')
+        if source not in SOURCES:
+            raise ValueError(f'source must be one of {SOURCES}, got {source!r}')
+        if isinstance(min_messages, bool) or int(min_messages) != min_messages or (
+            min_messages < order + 2
+        ):
+            raise ValueError(
+                f'min_messages must be an integer >= order + 2 = {order + 2}, got '
+                f'{min_messages!r}')
+        gap = 0.25 * w if max_gap is None else float(max_gap)
+        if not (math.isfinite(gap) and gap > 0):
+            raise ValueError(f'max_gap must be a duration > 0 s, got {max_gap!r}')
+        if isinstance(capacity, bool) or int(capacity) != capacity or capacity < min_messages:
+            raise ValueError(f'capacity must be an integer >= min_messages, got {capacity!r}')
+        self.n_joints = int(n_joints)
+        self.window = w
+        self.order = int(order)
+        self.source = source
+        self.min_messages = int(min_messages)
+        self.max_gap = gap
+        self.capacity = int(capacity)
+        self._window_ns = int(round(w * 1e9))
+        self._max_gap_ns = int(round(gap * 1e9))
+        m, n = self.capacity, self.n_joints
+        self._stamps = np.zeros(m, dtype=np.int64)
+        self._q = np.zeros((m, n))
+        self._qd = np.zeros((m, n))
+        self._effort = np.zeros((m, n))
+        self._count = 0
+        self._head = 0
+        self._last_stamp = 0
+        self._scratch = np.zeros((3, n))
+        #: why windows gave no sample: 'too_few_messages', 'too_short', 'gap' -> count
+        self.skipped: Counter[str] = Counter()
+        #: torque weights w (W − 1,) of the last sample (efforts of messages 1..W−1)
+        self.last_weights = np.zeros(0)
+        #: differentiator coefficients c (W,) of the last sample, 1/s² (position) or 1/s
+        self.last_coefficients = np.zeros(0)
+
+    def reset(self) -> None:
+        """Forget all buffered joint states (the skip counters are kept)."""
+        self._count = 0
+        self._head = 0
+
+    def push(self, stamp_ns: int, q: np.ndarray, qd: np.ndarray, effort: np.ndarray) -> None:
+        """
+        Buffer one joint state.
+
+        Parameters
+        ----------
+        stamp_ns
+            Measurement stamp, ns; must be strictly greater than the previous one.
+        q
+            Joint positions (n,), rad.
+        qd
+            Joint velocities (n,), rad/s.
+        effort
+            Torque held over the step since the previous measurement (n,), N·m.
+
+        Raises
+        ------
+        ValueError
+            on a stamp that does not increase, wrong lengths or non-finite values;
+            the buffer is unchanged then.
+
+        """
+        if self._count and stamp_ns <= self._last_stamp:
+            raise ValueError(
+                f'stamp_ns must increase strictly: got {stamp_ns} after {self._last_stamp}')
+        _check_state(self.n_joints, self._scratch, q, qd, effort)
+        i = self._head
+        self._q[i], self._qd[i], self._effort[i] = self._scratch
+        self._stamps[i] = stamp_ns
+        self._last_stamp = int(stamp_ns)
+        self._head = (i + 1) % self.capacity
+        self._count = min(self._count + 1, self.capacity)
+
+    def _window_indices(self) -> np.ndarray:
+        """Ring indices of the messages of the newest window, oldest first."""
+        c = self._count
+        idx = (self._head - c + np.arange(c)) % self.capacity
+        st = self._stamps[idx]
+        first = np.searchsorted(st, self._last_stamp - self._window_ns, side='left')
+        return idx[first:]
+
+    def estimate(self) -> TrainingSample | None:
+        """
+        Sample at the centre of the newest window, or None (counted in ``skipped``).
+
+        Returns q, q̇ (position fit), q̈ (fit of ``source``) at the centre of the span of the
+        window's messages and τ = Σ w_k effort_k (see the module docstring).
+        """
+        if self._count == 0:
+            return None
+        idx = self._window_indices()
+        if idx.size < self.min_messages:
+            self.skipped['too_few_messages'] += 1
+            return None
+        stamps = self._stamps[idx]
+        if 2 * (stamps[-1] - stamps[0]) < self._window_ns:
+            self.skipped['too_short'] += 1
+            return None
+        if np.max(np.diff(stamps)) > self._max_gap_ns:
+            self.skipped['gap'] += 1
+            return None
+        centre_ns = int(stamps[0] + (stamps[-1] - stamps[0]) // 2)
+        t = (stamps - centre_ns).astype(float) * 1e-9
+        half = 0.5 * (t[-1] - t[0])
+        vander = np.vander(t / half, self.order + 1, increasing=True)  # (W, order + 1)
+        P = np.linalg.pinv(vander)  # rows: coefficient functionals
+        Q = self._q[idx]
+        beta = P @ Q
+        q = beta[0]
+        qd = beta[1] / half
+        dt = np.diff(t)
+        if self.source == 'position':
+            c = P[2] * (2.0 / half**2)
+            qdd = c @ Q
+            mid = 0.5 * (t[1:] + t[:-1])
+            s0 = np.cumsum(c[::-1])[::-1][1:]
+            s1 = np.cumsum((c * t)[::-1])[::-1][1:]
+            w = dt * (s1 - mid * s0)
+        else:
+            c = P[1] / half
+            qdd = c @ self._qd[idx]
+            w = dt * np.cumsum(c[::-1])[::-1][1:]
+        self.last_coefficients = c
+        self.last_weights = w
+        tau = w @ self._effort[idx[1:]]
+        return TrainingSample(stamp_ns=centre_ns, q=q, qd=qd, qdd=qdd, tau=tau)

@@ -36,10 +36,12 @@ at the learner rate.  Messages are real ROS 2 message objects (the rosbags Jazzy
 rclpy's classes in the node, converted field by field by the node).
 
 Per learner tick (default every 10 ms):
-1. the newest training sample is taken from the joint states buffered since the last tick
-   (:class:`~inverse_dynamics_learner.acceleration.AccelerationEstimator`: acceleration from
-   measured velocities, target = applied torque in ``effort``) and, if learning is on, given to
-   ``learner.observe``;
+1. the newest training sample is taken from the joint states buffered so far
+   (:class:`~inverse_dynamics_learner.acceleration.SampleEstimator`: q, q̇, q̈ from a zero-phase
+   local-polynomial fit over the last ``sample_window`` seconds of measured positions, target =
+   the efforts weighted by the same differentiator's weights; the sample is half a window old)
+   and, if learning is on, given to ``learner.observe``.  A window with too few messages or a
+   gap gives no sample (counted in the diagnostics as ``samples_skipped/<reason>``);
 2. ``learner.tick()`` advances the hyperparameter optimiser by one segment;
 3. the feedforward torque for every point of the newest unanswered ``/reference`` is predicted and
    published on ``/feedforward`` (same header and points, ``effort`` = predicted torque N·m).
@@ -57,7 +59,7 @@ import time
 from typing import Any
 
 from inverse_dynamics_learner import ros_messages as rm
-from inverse_dynamics_learner.acceleration import AccelerationEstimator
+from inverse_dynamics_learner.acceleration import AccelerationEstimator, SampleEstimator
 import numpy as np
 
 LOGGER = logging.getLogger(__name__)
@@ -77,7 +79,11 @@ class LearnerComponent:
         learner: Any object with the Learner protocol (observe, tick, predict, diagnostics).
         joint_names: Names of the n joints in learner order; incoming messages are mapped by name.
         update_rate_hz: Learner tick rate, Hz (> 0).
-        acceleration_half_window: h of the acceleration estimator (samples are h messages old).
+        sample_window: Window of the sample estimator, s (> 0): samples are half of it old.
+        sample_source: Signal differentiated for q̈: ``'position'`` (default) or ``'velocity'``.
+        sample_min_messages: A window with fewer messages gives no sample.
+        acceleration_half_window: Deprecated; 0 (default) uses the time window above, h > 0
+            selects the legacy estimator (2h + 1 messages, velocity fit, centre-mean target).
         diagnostics_rate_hz: Rate of ``/learner/diagnostics``, Hz (> 0).
         learning_enabled: Whether samples are learned (``set_learning`` switches it).
         report_timing: Include the wall-clock update time in the diagnostics (the ROS node
@@ -99,10 +105,13 @@ class LearnerComponent:
         learner: Any,
         joint_names: list[str],
         update_rate_hz: float = 100.0,
-        acceleration_half_window: int = 5,
+        acceleration_half_window: int = 0,
         diagnostics_rate_hz: float = 1.0,
         learning_enabled: bool = True,
         report_timing: bool = True,
+        sample_window: float = 0.04,
+        sample_source: str = 'position',
+        sample_min_messages: int = 8,
     ) -> None:
         if not update_rate_hz > 0:
             raise ValueError(f'update_rate_hz must be > 0 Hz, got {update_rate_hz!r}')
@@ -117,7 +126,17 @@ class LearnerComponent:
         self.n_joints = len(joint_names)
         self.period_ns = int(round(1e9 / update_rate_hz))
         self.diagnostics_period_ns = int(round(1e9 / diagnostics_rate_hz))
-        self.estimator = AccelerationEstimator(self.n_joints, acceleration_half_window)
+        h = acceleration_half_window
+        if isinstance(h, bool) or int(h) != h or h < 0:
+            raise ValueError(f'acceleration_half_window must be an integer >= 0, got {h!r}')
+        self.estimator: SampleEstimator | AccelerationEstimator
+        if h > 0:
+            LOGGER.warning('acceleration_half_window=%d selects the deprecated message-count '
+                           'estimator; set it to 0 to use sample_window=%g s', h, sample_window)
+            self.estimator = AccelerationEstimator(self.n_joints, int(h))
+        else:
+            self.estimator = SampleEstimator(self.n_joints, sample_window, source=sample_source,
+                                             min_messages=sample_min_messages)
         self.learning_enabled = bool(learning_enabled)
         self.report_timing = bool(report_timing)
         self.rejected: Counter[str] = Counter()
@@ -232,6 +251,8 @@ class LearnerComponent:
             values['mean_update_time_us'] = 1e6 * self._update_seconds / max(self.ticks, 1)
         for j, name in enumerate(self.joint_names):
             values[f'predictive_std/{name}'] = float(self._last_std[j])
+        for key, count in sorted(getattr(self.estimator, 'skipped', {}).items()):
+            values[f'samples_skipped/{key}'] = int(count)
         values['rejected_total'] = int(sum(self.rejected.values()))
         for key, count in sorted(self.rejected.items()):
             values[f'rejected/{key}'] = int(count)

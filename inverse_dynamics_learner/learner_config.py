@@ -75,9 +75,17 @@ LEARNER_SCHEMA = ParamSchema(
                   '(simulation only)', '[0, 1)'),
         ParamSpec('model_seed', int, 0, '', 'seed of the a-priori model error', '>=0'),
         ParamSpec('update_rate_hz', float, 100.0, 'Hz', 'learner tick rate', '>0'),
-        ParamSpec('acceleration_half_window', int, 5, 'samples',
-                  'half window h of the acceleration estimator (samples are h ms old)',
-                  '[1, 100]'),
+        ParamSpec('sample_window', float, 0.04, 's',
+                  'window of the zero-phase training-sample fit on the message stamps '
+                  '(samples are half a window old)', '(0, 1]'),
+        ParamSpec('sample_source', str, 'position', '',
+                  'signal differentiated for the acceleration: quantised but unlagged positions, '
+                  'or the drive velocities', ('position', 'velocity')),
+        ParamSpec('sample_min_messages', int, 8, 'messages',
+                  'a sample window with fewer messages gives no sample (counted)', '[5, 100000]'),
+        ParamSpec('acceleration_half_window', int, 0, 'messages',
+                  'deprecated: 0 = use sample_window; h > 0 = the old estimator over 2h + 1 '
+                  'messages (velocity fit, mean of the two centre efforts)', '[0, 100]'),
         ParamSpec('diagnostics_rate_hz', float, 1.0, 'Hz', 'rate of /learner/diagnostics', '>0'),
         ParamSpec('learning_enabled', bool, True, '', 'learn from incoming samples'),
         ParamSpec('model_path', str, '', '', 'start from this saved model (.npz), if set'),

@@ -97,5 +97,7 @@ def build_learner_component(params: Mapping[str, Any], prior: Any) -> LearnerCom
     return LearnerComponent(
         learner, list(params['joint_names']), update_rate_hz=params['update_rate_hz'],
         acceleration_half_window=params['acceleration_half_window'],
+        sample_window=params['sample_window'], sample_source=params['sample_source'],
+        sample_min_messages=params['sample_min_messages'],
         diagnostics_rate_hz=params['diagnostics_rate_hz'],
         learning_enabled=params['learning_enabled'])
