@@ -87,13 +87,15 @@ def timed(fn, args_list) -> np.ndarray:
     return out * 1e6
 
 
-def run(max_basis: int, checkpoints: list[int], reps: int, kind: str) -> list[tuple]:
+def run(max_basis: int, checkpoints: list[int], reps: int, kind: str,
+        options: dict | None = None) -> list[tuple]:
     """Fill the learner up to each checkpoint (observe at 1 kHz, tick at 100 Hz), then time."""
     model = pin.buildSampleModelManipulator()
     prior = RigidBodyPrior(model, 'full')
     n_total = max(checkpoints) + 3 * reps + 10
     q, qd, qdd, tau = make_stream(n_total, kind)
-    learner = SogpLearner(6, prior, max_basis=max_basis, length_scale=2.0, amplitude=1.0)
+    learner = SogpLearner(6, prior, max_basis=max_basis, length_scale=2.0, amplitude=1.0,
+                          **(options or {}))
     learner.fit_initial_hyperparameters(q[:2000:4], qd[:2000:4], qdd[:2000:4], tau[:2000:4],
                                         max_points=300)
     rows = []
@@ -124,19 +126,25 @@ def main() -> None:
     ap.add_argument('--inputs', choices=('trajectory', 'random'), default='trajectory',
                     help='smooth trajectory (realistic) or uniformly random inputs (worst case)')
     ap.add_argument('--max-basis', type=int, nargs='*', default=[35, 100, 200])
+    ap.add_argument('--replay-size', type=int, default=3000,
+                    help='0 with --swap-threshold 0 = the earlier immediate rebuild')
+    ap.add_argument('--rebuild-updates', type=int, default=20, help='rebuild updates per tick')
+    ap.add_argument('--swap-threshold', type=float, default=0.1)
     args = ap.parse_args()
+    options = {'replay_size': args.replay_size, 'rebuild_updates_per_tick': args.rebuild_updates,
+               'swap_threshold': args.swap_threshold}
     checkpoints = [1_000, 10_000] if args.quick else [1_000, 10_000, 100_000]
     reps = 300 if args.quick else 1000
     threads = os.environ['OPENBLAS_NUM_THREADS']
     print(f'SogpLearner, 6 joints, 18 inputs, ARD kernel, inputs={args.inputs}, '
           f'OPENBLAS_NUM_THREADS={threads}; times in µs '
-          f'(median / p99 over {reps} calls)')
+          f'(median / p99 over {reps} calls); {options}')
     cols = ('observe', 'predict mean', 'predict m+std', 'tick (1 seg)', 'obs+pred+tick')
     hdr = f"{'M':>4} {'samples':>8} {'BVs':>9} | " + ' | '.join(f'{c:>13}' for c in cols)
     print(hdr)
     print('-' * len(hdr))
     for mb in args.max_basis:
-        rows = run(mb, checkpoints, reps, args.inputs)
+        rows = run(mb, checkpoints, reps, args.inputs, options)
         for m, cp, t_obs, t_mean, t_pred, t_tick, learner in rows:
             total = t_obs + t_pred + t_tick
             sizes = learner.gp.basis_size

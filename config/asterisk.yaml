@@ -64,6 +64,9 @@ learner:
       length_scale: 1.0  # [scaled input units] initial length scale ℓ (θ2 = 1/(2ℓ²))
       adapt_hyperparameters: true  # adapt hyperparameters online (one NCG segment per tick)
       window: 50  # [samples] recent samples added to the BVs in the hyperparameter objective
+      replay_size: 3000  # [samples] recent samples kept to rebuild a model after a hyperparameter swap (0 = rebuild at once from the basis vectors and the window)
+      rebuild_updates_per_tick: 20  # [updates] SOGP updates per tick spent on a pending rebuild (the old model serves until it is done)
+      swap_threshold: 0.1  # [log units] install new hyperparameters only if one differs from the model's by more than this in log space
       friction_features: 0.1  # [rad/s] velocity scale v of the GP inputs tanh(qd/v) added for Coulomb friction (0 = off)
       min_noise_ratio: 0.001  # noise floor of the hyperparameter optimiser relative to the kernel amplitude (σ_n² >= ratio·θ1; 0 = none)
     lwpr:

@@ -396,7 +396,9 @@ class SampleEstimator:
         t = (stamps - centre_ns).astype(float) * 1e-9
         half = 0.5 * (t[-1] - t[0])
         vander = np.vander(t / half, self.order + 1, increasing=True)  # (W, order + 1)
-        P = np.linalg.pinv(vander)  # rows: coefficient functionals
+        # rows of P: the least-squares coefficient functionals, (VᵀV)⁻¹Vᵀ (s in [−1, 1] keeps
+        # VᵀV well conditioned)
+        P = np.linalg.solve(vander.T @ vander, vander.T)
         Q = self._q[idx]
         beta = P @ Q
         q = beta[0]

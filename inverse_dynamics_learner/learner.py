@@ -43,9 +43,18 @@ Hyperparameters (per joint: amplitude, length-scale(s), noise) are adapted onlin
 optimiser by ONE segment (at most one NLML evaluation) of ONE joint, round-robin over the joints
 (``tick_mode="round_robin"``, the default, keeps the cost of a tick bounded by one segment), or of
 every joint (``tick_mode="all"``).  New hyperparameters are used only when a run finishes and is
-accepted; the joint's posterior is then rebuilt from its stored BVs and targets followed by the
-recent-sample window (so recent information absorbed by projected updates is not lost), and the
-next run starts from the new point on a fresh data snapshot.
+accepted, and the next run starts from the new point on a fresh data snapshot.
+
+Swaps without information loss: every sample is also kept in a bounded replay buffer (the last
+``replay_size`` samples).  An accepted run starts building a new model for its joint with the new
+hyperparameters: first the joint's BVs older than the buffer (the summary of older data), then
+the buffer from its oldest sample on, at most ``rebuild_updates_per_tick`` SOGP updates per
+``tick()``; samples that arrive meanwhile enter the buffer and are fed too.  The old model serves
+predictions (and keeps learning) until the new one has caught up with the newest sample, then it
+is swapped in.  The same rebuild is scheduled (with unchanged hyperparameters) after the SOGP
+had to repair a joint that lost definiteness (``check_health`` / the per-update checks), which
+repairs the joint at once from its BVs alone.  ``replay_size = 0`` gives the earlier behaviour:
+an immediate rebuild from the BVs and the hyperparameter window.
 
 The objective of a run is the exact GP NLML on a buffer = the joint's BVs with their stored
 residual targets (a spread-out summary of everything seen, chosen by novelty) plus the last
@@ -66,6 +75,17 @@ from .kernels import Kernel, make_kernel
 from .priors import ZeroPrior
 from .scaling import InputScaling
 from .sogp import SparseOnlineGPBank
+
+
+class _Build:
+    """A model for one joint being built on the replay buffer (swapped in when caught up)."""
+
+    def __init__(self, shadow: SparseOnlineGPBank, prefix: tuple[np.ndarray, ...],
+                 next_id: int) -> None:
+        self.shadow = shadow
+        self.prefix_X, self.prefix_y, self.prefix_ids = prefix
+        self.prefix_pos = 0
+        self.next_id = next_id
 
 PriorFn = Callable[[np.ndarray], np.ndarray]
 TICK_MODES = ('round_robin', 'all')
@@ -123,6 +143,17 @@ class SogpLearner:
         relative noise floor ρ of the hyperparameter optimiser, σ_n² ≥ ρ·θ1 per joint (default
         1e-3; 0 = none): the sparse model's noise must cover its approximation error, which the
         exact-GP NLML on the small snapshot does not see.
+    replay_size:
+        samples kept in the replay buffer on which a swap rebuilds the joint's model (default
+        3000; 0 = rebuild at once from the BVs and the window, the earlier behaviour).
+    rebuild_updates_per_tick:
+        SOGP updates spent per ``tick()`` on pending rebuilds (all joints together; default 20).
+    swap_threshold:
+        an accepted run is installed only if some log-hyperparameter (log θ1, log θ2, log σ_n²)
+        differs from the model's by more than this (default 0.1, i.e. ~10 %); smaller changes
+        keep the model (a rebuild of a sparse model with a full basis is path dependent and
+        re-rolls its basis; the optimiser continues from its new point and the difference is
+        installed once it exceeds the threshold).
 
     """
 
@@ -145,6 +176,9 @@ class SogpLearner:
         adapter_options: dict[str, Any] | None = None,
         friction_features: float = 0.1,
         min_noise_ratio: float = 1e-3,
+        replay_size: int = 3000,
+        rebuild_updates_per_tick: int = 20,
+        swap_threshold: float = 0.1,
     ) -> None:
         if isinstance(n_joints, bool) or int(n_joints) != n_joints or n_joints < 1:
             raise ValueError(f'n_joints must be an integer >= 1, got {n_joints!r}')
@@ -176,6 +210,13 @@ class SogpLearner:
             raise ValueError(
                 f'friction_features must be a velocity scale >= 0 rad/s, got {friction_features!r}'
             )
+        for name, value, low in (('replay_size', replay_size, 0),
+                                 ('rebuild_updates_per_tick', rebuild_updates_per_tick, 1)):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+                raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
+        st = float(swap_threshold) if np.isscalar(swap_threshold) else float('nan')
+        if not (np.isfinite(st) and st >= 0):
+            raise ValueError(f'swap_threshold must be a number >= 0, got {swap_threshold!r}')
         nr = float(min_noise_ratio) if np.isscalar(min_noise_ratio) else float('nan')
         if not (np.isfinite(nr) and nr >= 0):
             raise ValueError(f'min_noise_ratio must be a number >= 0, got {min_noise_ratio!r}')
@@ -207,6 +248,15 @@ class SogpLearner:
         self._next_joint = 0
         self.n_ticks = 0
         self.n_swaps = np.zeros(n, np.int64)
+        self.swap_threshold = st
+        self.n_swaps_skipped = np.zeros(n, np.int64)
+        self.replay_size = int(replay_size)
+        self.rebuild_updates_per_tick = int(rebuild_updates_per_tick)
+        self._rb_z = np.zeros((self.replay_size, dg))
+        self._rb_r = np.zeros((self.replay_size, n))
+        self._rb_first_id = 0  # id of the first sample stored since reset/load
+        self._builds: dict[int, _Build] = {}
+        self.gp.on_failure = self._on_gp_failure
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -286,6 +336,10 @@ class SogpLearner:
 
     def _observe_scaled(self, z: np.ndarray, r: np.ndarray) -> None:
         sample_id = self.gp.n_observed
+        if self.replay_size:
+            i = sample_id % self.replay_size
+            self._rb_z[i] = z
+            self._rb_r[i] = r
         self.gp.observe_unchecked(z, r)
         if self.window and sample_id % self.window_stride == 0:
             i = self._win_count % self.window
@@ -302,6 +356,8 @@ class SogpLearner:
         hyperparameters, they are installed and that joint's posterior is rebuilt.
         """
         self.n_ticks += 1
+        if self._builds:
+            self._advance_builds()
         if not self.adapt_hyperparameters:
             return
         if self.tick_mode == 'all':
@@ -310,17 +366,97 @@ class SogpLearner:
             joints = [self._next_joint]
             self._next_joint = (self._next_joint + 1) % self.n_joints
         for j in joints:
+            if j in self._builds:  # the next run starts on the snapshot of the rebuilt model
+                continue
             new = self._adapters[j].step()
-            if new is not None:
+            if new is None:
+                continue
+            current = np.r_[self.gp.kernels[j].log_params, np.log(self.gp.noise[j])]
+            if np.max(np.abs(new - current)) > self.swap_threshold:
                 self._install(j, self._adapters[j].kernel, float(np.exp(new[-1])))
+            else:  # the model's hyperparameters are as good: keep its posterior
+                self.n_swaps_skipped[j] += 1
 
     def _install(self, j: int, kernel: Kernel, noise: float) -> None:
+        if self.replay_size:
+            self._builds[j] = self._new_build(j, kernel, noise)
+            return
         Z, R, ids = self._window_arrays()
         keep = ~np.isin(ids, self.gp.basis_ids(j))
         self.gp.rebuild(
             j, kernel, noise, extra_X=Z[keep], extra_y=R[keep, j], extra_ids=ids[keep]
         )
         self.n_swaps[j] += 1
+
+    # ------------------------------------------------------------------ rebuilds on the buffer
+    def _oldest_replay_id(self) -> int:
+        return max(self._rb_first_id, self.gp.n_observed - self.replay_size)
+
+    def _replay_ids(self) -> np.ndarray:
+        """Sample ids (k,) held in the replay buffer, oldest first."""
+        return np.arange(self._oldest_replay_id(), self.gp.n_observed, dtype=np.int64)
+
+    def _new_build(self, j: int, kernel: Kernel, noise: float) -> _Build:
+        """Start a model of joint j with (kernel, noise): old BVs first, then the buffer."""
+        gp = self.gp
+        shadow = SparseOnlineGPBank([kernel], [noise], gp.n_inputs, gp.max_basis, gp.tolerance,
+                                    gp.duplicate_tolerance)
+        oldest = self._oldest_replay_id()
+        bv, tg = gp.basis(j)
+        ids = gp.basis_ids(j)
+        keep = ids < oldest
+        return _Build(shadow, (bv[keep], tg[keep], ids[keep]), oldest)
+
+    def _on_gp_failure(self, j: int) -> None:
+        """Joint j lost definiteness and was repaired from its BVs: rebuild it on the buffer."""
+        if self.replay_size and j not in self._builds:
+            self._builds[j] = self._new_build(j, self.gp.kernels[j], float(self.gp.noise[j]))
+
+    def _advance_builds(self) -> None:
+        """Spend ≤ rebuild_updates_per_tick SOGP updates on pending builds; swap in when done."""
+        budget = self.rebuild_updates_per_tick
+        for j in sorted(self._builds):
+            b = self._builds[j]
+            while budget > 0 and b.prefix_pos < b.prefix_y.size:
+                k = b.prefix_pos
+                b.shadow.update_output(0, b.prefix_X[k], b.prefix_y[k], int(b.prefix_ids[k]))
+                b.prefix_pos += 1
+                budget -= 1
+            # samples overwritten before they were fed are skipped (a buffer too small for
+            # the arrival rate and budget); the newest replay_size samples are always there
+            b.next_id = max(b.next_id, self._oldest_replay_id())
+            newest = self.gp.n_observed
+            while budget > 0 and b.next_id < newest:
+                i = b.next_id % self.replay_size
+                b.shadow.update_output(0, self._rb_z[i], self._rb_r[i, j], b.next_id)
+                b.next_id += 1
+                budget -= 1
+            if b.prefix_pos == b.prefix_y.size and b.next_id >= newest:
+                self.gp.install_output(j, b.shadow)
+                del self._builds[j]
+                self.n_swaps[j] += 1
+            if budget <= 0:
+                break
+
+    def rebuild(self, joint: int | None = None) -> None:
+        """
+        Schedule a rebuild of one joint's model (all if None) on the replay buffer.
+
+        With the joint's current hyperparameters; the current model serves until the rebuilt one
+        has caught up (see the module docstring).  Without a replay buffer the rebuild is
+        immediate, from the BVs and the window.
+        """
+        joints = range(self.n_joints) if joint is None else [joint]
+        for j in joints:
+            if isinstance(j, bool) or int(j) != j or not 0 <= j < self.n_joints:
+                raise ValueError(f'joint must be an integer in [0, {self.n_joints}), got {j!r}')
+        for j in joints:
+            self._install(int(j), self.gp.kernels[j], float(self.gp.noise[j]))
+
+    @property
+    def builds_pending(self) -> list[int]:
+        """Joints whose rebuilt model is not swapped in yet."""
+        return sorted(self._builds)
 
     def predict(self, q: Any, qd: Any, qdd: Any) -> tuple[np.ndarray, np.ndarray]:
         """
@@ -354,6 +490,9 @@ class SogpLearner:
             'rebuilds': int(self.gp.n_rebuilds),
             'max_basis': int(self.max_basis),
             'kernel': self.kernel_type,
+            'replay_samples': int(min(self.gp.n_observed - self._rb_first_id, self.replay_size)),
+            'rebuilds_pending': len(self._builds),
+            'repairs': int(self.gp.n_repairs),
         }
         sizes = self.gp.basis_size
         for j in range(self.n_joints):
@@ -365,6 +504,7 @@ class SogpLearner:
             out[p + 'length_scale_mean'] = float(np.mean(1.0 / np.sqrt(2.0 * np.exp(lp[1:]))))
             out[p + 'noise'] = float(self.gp.noise[j])
             out[p + 'swaps'] = int(self.n_swaps[j])
+            out[p + 'swaps_skipped'] = int(self.n_swaps_skipped[j])
             a = self._adapters[j]
             out[p + 'phase'] = a.phase
             out[p + 'runs'] = int(a.n_runs)
@@ -411,6 +551,7 @@ class SogpLearner:
             k0, ln0 = initial_guess(Z, R[:, j], self.kernel_type)
             fits.append(batch_fit(Z, R[:, j], k0, ln0))
         self.scaling = scaling
+        self._builds.clear()
         for j, fit in enumerate(fits):
             self._adapters[j].set_log_params(fit.log_params)
             self.gp.rebuild(j, fit.kernel, float(np.exp(fit.log_noise)))
@@ -418,6 +559,8 @@ class SogpLearner:
     def reset(self) -> None:
         """Forget all data (BVs, window, optimiser runs); keep hyperparameters and scaling."""
         self.gp.reset()
+        self._builds.clear()
+        self._rb_first_id = 0
         self._win_count = 0
         self._win_id[...] = -1
         for j in range(self.n_joints):
@@ -439,6 +582,9 @@ class SogpLearner:
             'tick_mode': self.tick_mode,
             'adapter_options': self.adapter_options,
             'friction_features': self.friction_features,
+            'replay_size': self.replay_size,
+            'rebuild_updates_per_tick': self.rebuild_updates_per_tick,
+            'swap_threshold': self.swap_threshold,
         }
 
     def get_state_arrays(self) -> dict[str, np.ndarray]:
@@ -455,6 +601,10 @@ class SogpLearner:
         )
         out['n_swaps'] = self.n_swaps.copy()
         out['friction_features'] = np.array([self.friction_features])
+        ids = self._replay_ids()
+        out['replay_z'] = self._rb_z[ids % max(self.replay_size, 1)]
+        out['replay_r'] = self._rb_r[ids % max(self.replay_size, 1)]
+        out['replay_first_id'] = np.array([ids[0] if ids.size else self.gp.n_observed], np.int64)
         return out
 
     def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
@@ -483,6 +633,21 @@ class SogpLearner:
         n_lp = 2 if self.kernel_type == 'se' else dg + 1
         if lps.shape != (self.n_joints, n_lp) or win[0].shape[1] != dg:
             raise ValueError('saved kernel or window arrays do not match the saved GP inputs')
+        n_seen = int(np.asarray(arrays.get('gp_counters', [0])).reshape(-1)[0])
+        if 'replay_z' in arrays:
+            rb_z = np.asarray(arrays['replay_z'], dtype=float)
+            rb_r = np.asarray(arrays['replay_r'], dtype=float)
+            rb_first = int(np.asarray(arrays['replay_first_id']).reshape(-1)[0])
+            k = rb_z.shape[0]
+            if (rb_z.shape != (k, dg) or rb_r.shape != (k, self.n_joints)
+                    or k > self.replay_size or rb_first + k != n_seen
+                    or not (np.all(np.isfinite(rb_z)) and np.all(np.isfinite(rb_r)))):
+                raise ValueError(
+                    f'saved replay buffer must hold the last k <= {self.replay_size} samples '
+                    f'(k, {dg}) and (k, {self.n_joints}), finite')
+        else:  # files written before the replay buffer existed: start with an empty buffer
+            rb_z, rb_r = np.zeros((0, dg)), np.zeros((0, self.n_joints))
+            rb_first = n_seen
         kernels = [
             make_kernel(self.kernel_type, dg).with_log_params(lps[j])
             for j in range(self.n_joints)
@@ -505,3 +670,11 @@ class SogpLearner:
         self._win_count, self._next_joint, self.n_ticks = (int(v) for v in counters[:3])
         self._scaling_given = bool(counters[3])
         self.n_swaps = swaps.copy()
+        self.gp.on_failure = self._on_gp_failure
+        self._builds.clear()
+        self._rb_z = np.zeros((self.replay_size, dg))
+        self._rb_r = np.zeros((self.replay_size, self.n_joints))
+        if rb_z.shape[0]:
+            pos = np.arange(rb_first, n_seen) % self.replay_size
+            self._rb_z[pos], self._rb_r[pos] = rb_z, rb_r
+        self._rb_first_id = rb_first

@@ -103,6 +103,15 @@ LEARNER_SCHEMA = ParamSchema(
                   'adapt hyperparameters online (one NCG segment per tick)'),
         ParamSpec('sogp.window', int, 50, 'samples',
                   'recent samples added to the BVs in the hyperparameter objective', '[1, 1000]'),
+        ParamSpec('sogp.replay_size', int, 3000, 'samples',
+                  'recent samples kept to rebuild a model after a hyperparameter swap '
+                  '(0 = rebuild at once from the basis vectors and the window)', '[0, 1000000]'),
+        ParamSpec('sogp.rebuild_updates_per_tick', int, 20, 'updates',
+                  'SOGP updates per tick spent on a pending rebuild (the old model serves until '
+                  'it is done)', '[1, 1000000]'),
+        ParamSpec('sogp.swap_threshold', float, 0.1, 'log units',
+                  "install new hyperparameters only if one differs from the model's by more "
+                  'than this in log space', '>=0'),
         ParamSpec('sogp.friction_features', float, 0.1, 'rad/s',
                   'velocity scale v of the GP inputs tanh(qd/v) added for Coulomb friction '
                   '(0 = off)', '>=0'),
@@ -159,6 +168,9 @@ def build_learner(
             window=params['sogp.window'],
             friction_features=params['sogp.friction_features'],
             min_noise_ratio=params['sogp.min_noise_ratio'],
+            replay_size=params['sogp.replay_size'],
+            rebuild_updates_per_tick=params['sogp.rebuild_updates_per_tick'],
+            swap_threshold=params['sogp.swap_threshold'],
         )
     if kind == 'lwpr':
         from inverse_dynamics_learner.lwpr import LwprLearner

@@ -31,7 +31,8 @@
 Save and load a whole ``SogpLearner`` as one ``.npz`` file (no pickle, atomic writes).
 
 The file holds every learned array (BVs, α, C, Q, stored targets, hyperparameters, noise, input
-scaling, the recent-sample window, counters) as plain numpy arrays, plus one array ``metadata``:
+scaling, the recent-sample window, the replay buffer (format version 2), counters) as plain numpy
+arrays, plus one array ``metadata``:
 a numpy unicode string with JSON (format name, ``FORMAT_VERSION``, the constructor settings and
 the prior's description).  It is written with ``allow_pickle=False`` semantics (no object arrays)
 to a temporary file in the target directory, flushed, fsynced and moved into place with
@@ -41,8 +42,9 @@ Loading checks the format name and version and every array's shape; a truncated 
 another format version or an inconsistent state raises ValueError.  A rigid-body prior built from a
 Pinocchio model or URDF is stored in the metadata and rebuilt; a prior that cannot be serialised
 (a user callable, a custom friction function) must be passed again: ``load_learner(path, prior)``.
-Hyperparameter-optimiser runs in progress are not saved: the loaded learner starts a new run from
-the saved hyperparameters.
+Hyperparameter-optimiser runs in progress and rebuilds not yet swapped in are not saved: the
+loaded learner serves the saved posterior and starts a new run from its hyperparameters.  A
+version-1 file (no replay buffer) loads with an empty buffer, which fills from the next sample.
 """
 
 from __future__ import annotations
@@ -60,7 +62,9 @@ from .learner import SogpLearner
 from .priors import describe_prior, prior_from_description
 
 FORMAT_NAME = 'inverse_dynamics_learner.SogpLearner'
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: versions this software reads (1: no replay buffer; loaded with an empty buffer)
+READABLE_VERSIONS = (1, 2)
 
 
 def save_learner(learner: SogpLearner, path: str | os.PathLike[str]) -> Path:
@@ -112,10 +116,10 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         raise ValueError(f'{path}: corrupt metadata: {exc}') from exc
     if not isinstance(meta, dict) or meta.get('format') != FORMAT_NAME:
         raise ValueError(f'{path}: not a {FORMAT_NAME} file')
-    if meta.get('format_version') != FORMAT_VERSION:
+    if meta.get('format_version') not in READABLE_VERSIONS:
         raise ValueError(
-            f'{path}: format version {meta.get("format_version")!r}; this software reads version '
-            f'{FORMAT_VERSION} only'
+            f'{path}: format version {meta.get("format_version")!r}; this software reads '
+            f'versions {READABLE_VERSIONS}'
         )
     return meta, arrays
 
@@ -176,6 +180,10 @@ def load_learner(path: str | os.PathLike[str], prior: Any = None,
             window_stride=int(cfg['window_stride']),
             tick_mode=cfg['tick_mode'],
             adapter_options=cfg['adapter_options'],
+            # version-1 files predate the replay buffer: default size, empty buffer
+            replay_size=int(cfg.get('replay_size', 3000)),
+            rebuild_updates_per_tick=int(cfg.get('rebuild_updates_per_tick', 20)),
+            swap_threshold=float(cfg.get('swap_threshold', 0.1)),
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f'{path}: incomplete configuration in metadata: {exc}') from exc

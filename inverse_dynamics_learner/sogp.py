@@ -64,7 +64,7 @@ residual y − m(x) of a prior mean m).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 import logging
 from typing import Any
 
@@ -144,9 +144,10 @@ class SparseOnlineGPBank:
     check_every:
         each output's C and Q are symmetrised and their definiteness checked by eigenvalues once
         per this many observations (one output at a time, every check_every/n observations, to
-        bound the cost of a call); on failure the output is rebuilt from its stored BVs (logged
-        warning).  Cheap checks on every update (negative predictive variance or novelty) also
-        trigger a rebuild.
+        bound the cost of a call); on failure the output is repaired keeping its mean (Q
+        recomputed as K_BV⁻¹, C projected onto its valid set; ``_repair_one``) or, if K_BV is not
+        positive definite, rebuilt from its stored BVs (logged warning).  Cheap checks on every
+        update (negative predictive variance or novelty) do the same.
 
     """
 
@@ -198,9 +199,14 @@ class SparseOnlineGPBank:
         self._size = np.zeros(n, dtype=np.int64)
         self.n_observed = 0
         self.n_rebuilds = 0
+        self.n_repairs = 0
         self._ar = np.arange(n)
         self._check_period = max(1, self.check_every // n)
         self._next_check = 0
+        #: called as ``on_failure(output)`` after an output lost definiteness, could not be
+        #: repaired and was rebuilt from its stored BVs (the learner then schedules a rebuild
+        #: on its replay buffer)
+        self.on_failure: Callable[[int], None] | None = None
 
     # ------------------------------------------------------------------ public API
     @property
@@ -372,7 +378,8 @@ class SparseOnlineGPBank:
         Checks Q ≻ 0 (inverse Gram), −C ⪰ 0 and Q + C ⪰ 0 (the BV posterior covariance
         K(Q + C)K ⪰ 0) up to a relative eigenvalue tolerance.
         """
-        return all(self._check_one(j) for j in range(self.n_outputs))
+        ok = [self._check_one(j) for j in range(self.n_outputs)]  # check every output
+        return all(ok)
 
     def _check_one(self, j: int) -> bool:
         """Symmetrise and check output j (see ``check_health``); rebuild it on failure."""
@@ -396,8 +403,48 @@ class SparseOnlineGPBank:
                 reason = 'Q + C not positive semi-definite'
             if reason is not None:
                 ok = False
-                self._rebuild_one(j, None, None, reason, log=True)
+                self._repair_or_rebuild(j, reason)
         return ok
+
+    def _repair_or_rebuild(self, j: int, reason: str) -> None:
+        """Repair output j keeping its mean (``_repair_one``), else rebuild it from its BVs."""
+        if self._repair_one(j, reason):
+            return
+        self._rebuild_one(j, None, None, reason, log=True)
+        if self.on_failure is not None:
+            self.on_failure(j)
+
+    def _repair_one(self, j: int, reason: str) -> bool:
+        """
+        Restore Q = K_BV⁻¹ and project C onto its valid set, keeping α (the mean) unchanged.
+
+        With K_BV = L Lᵀ and M = Lᵀ C L the BV posterior covariance is L (I + M) Lᵀ, valid iff
+        −I ⪯ M ⪯ 0: M's eigenvalues are clipped to [−1, 0] (the nearest valid C in that metric).
+        Returns False (nothing changed) if K_BV is not numerically positive definite.
+        """
+        idx = np.flatnonzero(self._active[j])
+        if idx.size == 0:
+            return False
+        X = self._bv[j, idx]
+        d2 = (((X[:, None, :] - X[None, :, :]) ** 2) * self._w[j]).sum(axis=2)
+        K = self._amp[j] * np.exp(-d2)
+        try:
+            L = np.linalg.cholesky(K)
+        except np.linalg.LinAlgError:
+            return False
+        Linv = np.linalg.solve(L, np.eye(idx.size))
+        if not np.all(np.isfinite(Linv)):
+            return False
+        C = self._C[j][np.ix_(idx, idx)]
+        M = L.T @ (0.5 * (C + C.T)) @ L
+        ev, V = np.linalg.eigh(0.5 * (M + M.T))
+        M = (V * np.clip(ev, -1.0, 0.0)) @ V.T
+        ix = np.ix_(idx, idx)
+        self._C[j][ix] = Linv.T @ M @ Linv
+        self._Q[j][ix] = Linv.T @ Linv
+        _LOG.warning('SOGP output %d: repaired C and Q (mean kept): %s', j, reason)
+        self.n_repairs += 1
+        return True
 
     def reset(self) -> None:
         """Forget all data (keep hyperparameters)."""
@@ -468,6 +515,34 @@ class SparseOnlineGPBank:
         self._bv, self._target, self._active = new['bv'], new['target'], new['active']
         self._stamp, self._size = new['stamp'], new['size']
         self.n_observed, self.n_rebuilds = (int(v) for v in new['counters'])
+
+    def update_output(self, output: int, x: np.ndarray, y: float, sample_id: int) -> None:
+        """
+        One online update of output ``output`` alone with x (d,) float64, target y, id sample_id.
+
+        No validation and ``n_observed`` is not advanced (used to build a model on stored data).
+        """
+        self._update(slice(output, output + 1), x[None, :], np.array([y]), int(sample_id))
+
+    def install_output(
+        self, output: int, source: SparseOnlineGPBank, source_output: int = 0
+    ) -> None:
+        """
+        Replace output ``output``'s posterior, kernel and noise by output ``source_output``.
+
+        ``source`` is another bank (the model built on the replay buffer).
+
+        ``source`` must have the same n_inputs and max_basis (ValueError otherwise).
+        """
+        j = self._check_output(output)
+        i = source._check_output(source_output)
+        if source.n_inputs != self.n_inputs or source.max_basis != self.max_basis:
+            raise ValueError('source must have the same n_inputs and max_basis')
+        for name in ('_alpha', '_C', '_Q', '_bv', '_target', '_active', '_stamp', '_size',
+                     '_amp', '_w', '_noise'):
+            getattr(self, name)[j] = getattr(source, name)[i]
+        self.kernels[j] = source.kernels[i]
+        self.n_rebuilds += 1
 
     def set_kernel(self, output: int, kernel: Any) -> None:
         """Replace the kernel object of one output without touching the posterior (for loading)."""
@@ -587,7 +662,7 @@ class SparseOnlineGPBank:
             j = base + i
             if bad[i]:
                 why = 'negative predictive variance' if s2[i] < 0 else 'negative novelty'
-                self._rebuild_one(j, None, None, why + ' (C or Q lost definiteness)', log=True)
+                self._repair_or_rebuild(j, why + ' (C or Q lost definiteness)')
             self._update(slice(j, j + 1), x, y[i:i + 1], stamp, retry=False)
 
     def _prune_duplicates(self, sl: slice, rows: np.ndarray) -> None:

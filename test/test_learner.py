@@ -308,3 +308,174 @@ def test_bad_predict_inputs():
         SogpLearner(N_J, lambda X: np.zeros((len(X), 3))).predict(
             np.zeros(2), np.zeros(2), np.zeros(2)
         )
+
+
+# ---------------------------------------------------------------- swaps on the replay buffer
+def _stream_pair(n_samples, **kwargs):
+    """Two identical learners fed the same stream (one is the reference that never swaps)."""
+    (Q, QD, QDD, T), test = _data(n_samples, seed=5)
+    opts = {'adapt_hyperparameters': False, 'length_scale': 1.0, 'amplitude': 0.5, 'noise': 0.0025}
+    opts.update(kwargs)
+    a, b = SogpLearner(N_J, _prior, **opts), SogpLearner(N_J, _prior, **opts)
+    for i in range(n_samples):
+        a.observe(Q[i], QD[i], QDD[i], T[i])
+        b.observe(Q[i], QD[i], QDD[i], T[i])
+    return a, b, test, _data(400, seed=6)[0]
+
+
+def _relative_change(a, b, test):
+    pa, pb = a.predict_mean(*test[:3]), b.predict_mean(*test[:3])
+    prior = _prior(np.hstack(test[:3]))
+    # relative RMS of the change of the learned correction (the part the swap rebuilds)
+    return np.sqrt(np.mean((pa - pb) ** 2, axis=0) / np.mean((pb - prior) ** 2, axis=0))
+
+
+def _finish_builds(a, b, more, serving_unchanged=True):
+    """Tick a (and b) while feeding both new samples until a's rebuilds are swapped in."""
+    Q, QD, QDD, T = more
+    i = 0
+    while a.builds_pending:
+        pending = a.builds_pending
+        before = b.predict_mean(*[x[:5] for x in (Q, QD, QDD)])[:, pending]
+        now = a.predict_mean(*[x[:5] for x in (Q, QD, QDD)])[:, pending]
+        if serving_unchanged:  # the old model serves (and learns like b) until swapped
+            np.testing.assert_array_equal(now, before)
+        a.observe(Q[i], QD[i], QDD[i], T[i])
+        b.observe(Q[i], QD[i], QDD[i], T[i])
+        a.tick()
+        b.tick()
+        i += 1
+        assert i < len(T), 'rebuild never finished'
+    return i
+
+
+def test_accepted_runs_with_unchanged_hyperparameters_keep_the_predictions():
+    # a run accepted at (nearly) the model's own hyperparameters must not re-roll the sparse
+    # basis: the old rebuild (BVs + 50-sample window, no threshold) moved the predictions a lot
+    results = {}
+    for name, opts in {'new': {}, 'old': {'replay_size': 0, 'swap_threshold': 0.0}}.items():
+        a, b, test, more = _stream_pair(2000, **opts)
+        a.adapt_hyperparameters = True
+        for j, ad in enumerate(a._adapters):
+            current = np.r_[a.kernels[j].log_params, np.log(a.noise[j])]
+            ad.step = lambda c=current: c + 0.05  # "accepted" at 0.05 log units from the model
+        for _ in range(2 * N_J):
+            a.tick()
+        _finish_builds(a, b, more)
+        results[name] = _relative_change(a, b, test)
+    assert np.all(results['new'] < 0.01), results
+    assert np.all(results['old'] > 0.05), results
+
+
+def test_swap_to_new_hyperparameters_rebuilds_on_the_replay_buffer():
+    # a model trained with H1 and swapped to H2 must predict as well as one trained with H2 from
+    # the start; the rebuild is spread over ticks and the old model serves until it is ready
+    h2 = {'length_scale': 1.5, 'amplitude': 0.3, 'noise': 0.004}
+    scratch = _stream_pair(3000, **h2)[0]
+    rmse = {}
+    for name, opts in {'replay': {'replay_size': 1000, 'rebuild_updates_per_tick': 100},
+                       'old': {'replay_size': 0}}.items():
+        a, b, test, more = _stream_pair(3000, **opts)
+        for j in range(N_J):
+            a._install(j, scratch.kernels[j], float(scratch.noise[j]))
+        ticks = _finish_builds(a, b, more)
+        if name == 'replay':
+            assert 2 * 1000 / 100 <= ticks <= 2 * 1000 / 100 + 3  # bounded work per tick
+            assert np.all(a.n_swaps == 1)
+        rmse[name] = _rmse(a, test)
+    ref = _rmse(scratch, test)
+    assert rmse['replay'] < 1.1 * ref, (rmse, ref)
+    assert rmse['old'] > 1.15 * rmse['replay'], (rmse, ref)
+
+
+def test_a_definiteness_failure_is_repaired_without_changing_the_mean():
+    a, b, test, more = _stream_pair(1500)
+    gp = a.gp
+    idx = np.flatnonzero(gp._active[1])
+    gp._C[1][np.ix_(idx, idx)] += 10.0 * np.eye(idx.size)  # C no longer negative semi-definite
+    i0 = np.flatnonzero(gp._active[0])
+    gp._Q[0][np.ix_(i0, i0)] -= 1e3 * np.eye(i0.size)  # Q no longer positive definite
+    assert not gp.check_health()
+    assert gp.check_health()  # repaired
+    assert np.all(_relative_change(a, b, test) < 0.01)
+    _, var = gp.predict(a.gp_inputs(np.hstack(test[:3])))
+    assert np.all(var >= 0) and np.all(var <= gp._amp + 1e-12)
+    # Q is the inverse Gram matrix of the BVs again
+    Kq = a.kernels[0](gp.basis(0)[0], gp.basis(0)[0])
+    P = gp.posterior(0)
+    np.testing.assert_allclose(P['Q'] @ Kq, np.eye(len(Kq)), atol=1e-6)
+    # the earlier recovery (rebuild from the <= 35 stored BVs) loses much more
+    c, d, _, _ = _stream_pair(1500)
+    c.gp._rebuild_one(1, None, None, 'test', log=False)
+    assert _relative_change(c, d, test)[1] > 0.05
+    # the check during an update (negative predictive variance) takes the same repair
+    a2, b2, _, _ = _stream_pair(1500)
+    a2.gp._C[0][np.ix_(i0, i0)] -= 100.0 * np.eye(i0.size)  # posterior variance < 0
+    Q, QD, QDD, T = more
+    for m in (a2, b2):
+        m.observe(Q[0], QD[0], QDD[0], T[0])
+    assert a2.gp.n_repairs >= 1
+    assert np.all(_relative_change(a2, b2, test) < 0.01)
+
+
+def test_an_unrepairable_output_is_rebuilt_on_the_replay_buffer(monkeypatch):
+    a, b, test, more = _stream_pair(2000, replay_size=1500, rebuild_updates_per_tick=500)
+    monkeypatch.setattr(a.gp, '_repair_one', lambda j, reason: False)
+    idx = np.flatnonzero(a.gp._active[1])
+    a.gp._C[1][np.ix_(idx, idx)] += 10.0 * np.eye(idx.size)
+    assert not a.gp.check_health()
+    assert a.builds_pending == [1]  # rebuilt from the BVs at once, then on the buffer
+    _finish_builds(a, b, more, serving_unchanged=False)
+    assert a.n_swaps[1] == 1
+    assert _rmse(a, test) < 1.1 * _rmse(b, test)  # as good as the model that never failed
+
+
+def test_replay_buffer_is_saved_and_loaded(tmp_path):
+    from inverse_dynamics_learner import model_io
+
+    a, _, test, _ = _stream_pair(1200, replay_size=1000)
+    path = model_io.save_learner(a, tmp_path / 'm.npz')
+    loaded = model_io.load_learner(path, prior=_prior, allow_prior_change=True)
+    assert loaded.replay_size == 1000
+    np.testing.assert_array_equal(loaded.predict_mean(*test[:3]), a.predict_mean(*test[:3]))
+    # the loaded buffer rebuilds the same model as the original one
+    for m in (a, loaded):
+        m.rebuild_updates_per_tick = 10_000
+        m.rebuild()
+        m.tick()
+    np.testing.assert_allclose(loaded.predict_mean(*test[:3]), a.predict_mean(*test[:3]),
+                               rtol=1e-12, atol=1e-12)
+
+
+# ---------------------------------------------------------------- noise
+@pytest.mark.parametrize('label_std', [0.05, 0.3])
+def test_adapted_noise_tracks_the_label_noise(label_std):
+    # white label noise of known std on the residual; the adapted σ_n within a factor 2 of it
+    rng = np.random.default_rng(7)
+    t = np.tile(np.arange(1000) * 0.01, 2)
+    Q, QD, QDD = _traj(t)
+    T = _truth(Q, QD, QDD) + label_std * rng.normal(size=(len(t), N_J))
+    learner = SogpLearner(N_J, _prior, tick_mode='all', noise=0.01)
+    for i in range(len(T)):
+        learner.observe(Q[i], QD[i], QDD[i], T[i])
+        learner.tick()
+    sigma = np.sqrt(learner.noise)
+    assert np.all(sigma > label_std / 2) and np.all(sigma < 2 * label_std), (sigma, label_std)
+
+
+def test_far_from_data_the_prediction_is_the_prior_and_noise_is_not_chased():
+    (Q, QD, QDD, _), test = _data(1500)
+    rng = np.random.default_rng(8)
+    X = np.hstack([Q, QD, QDD])
+    # targets = prior + pure white noise: there is nothing to learn
+    T = _prior(X) + 0.5 * rng.normal(size=(len(Q), N_J))
+    learner = SogpLearner(N_J, _prior, adapt_hyperparameters=False, noise=0.25, amplitude=0.5)
+    for i in range(len(T)):
+        learner.observe(Q[i], QD[i], QDD[i], T[i])
+    correction = learner.predict_mean(*test[:3]) - _prior(np.hstack(test[:3]))
+    # a GP whose σ_n matches the noise averages it away: |correction| << noise std 0.5 N·m
+    assert np.sqrt(np.mean(correction**2)) < 0.1
+    far = [x[:3] + 50.0 for x in test[:3]]
+    tau, std = learner.predict(*far)
+    np.testing.assert_allclose(tau, _prior(np.hstack(far)), atol=1e-12)
+    np.testing.assert_allclose(std, np.sqrt(0.5), rtol=1e-9)  # back to the prior's uncertainty

@@ -260,7 +260,7 @@ def test_rebuild_with_new_hyperparameters_equals_exact_gp_on_the_basis():
     np.testing.assert_allclose(v, ve, rtol=1e-7, atol=1e-9)
 
 
-def test_loss_of_definiteness_is_logged_and_rebuilt(caplog):
+def test_loss_of_definiteness_is_logged_and_repaired(caplog):
     rng = np.random.default_rng(2)
     d = 3
     kern, amp, w = _ard(d, rng, 0.2, 0.5)
@@ -272,7 +272,8 @@ def test_loss_of_definiteness_is_logged_and_rebuilt(caplog):
     gp._Q[0] *= -1.0  # simulate numerical breakdown of the inverse Gram matrix
     with caplog.at_level(logging.WARNING, logger='inverse_dynamics_learner.sogp'):
         assert not gp.check_health()
-    assert 'rebuilding' in caplog.text and 'Q not positive definite' in caplog.text
+    assert 'repaired' in caplog.text and 'Q not positive definite' in caplog.text
+    assert gp.n_repairs == 1 and gp.n_rebuilds == 0  # the mean is kept, not rebuilt
     np.testing.assert_allclose(gp.predict(X)[0], good_mean, rtol=1e-8, atol=1e-10)
     # a broken C is caught inside observe() through a negative predictive variance
     gp._C[0] *= 50.0  # far too confident: kᵀCk < −k(x, x)
