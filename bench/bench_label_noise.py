@@ -89,13 +89,13 @@ class Probe:
         return getattr(self.learner, name)
 
 
-def run(stream, prior, old: bool, seed: int):
+def run(stream, prior, old: bool, seed: int, window: float = 0.04, **learner_options):
     """Feed the stream through a LearnerComponent; return the probe and tick times (µs)."""
-    opts = {'replay_size': 0, 'swap_threshold': 0.0} if old else {}
+    opts = {'replay_size': 0, 'swap_threshold': 0.0} if old else dict(learner_options)
     learner = SogpLearner(6, prior, **opts)
     probe = Probe(learner, stream.dynamics, prior)
     comp = LearnerComponent(probe, NAMES, acceleration_half_window=5 if old else 0,
-                            report_timing=False)
+                            report_timing=False, sample_window=window)
     period = 10_000_000
     next_tick = int(stream.stamps_ns[0]) + period
     ticks = []
@@ -115,6 +115,10 @@ def main() -> None:
     ap.add_argument('--duration', type=float, default=40.0, help='simulated s')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--torque-noise', type=float, default=0.5, help='N·m per plant step')
+    ap.add_argument('--window', type=float, default=0.04, help='sample_window of new, s')
+    ap.add_argument('--new-only', action='store_true', help='skip the old code')
+    ap.add_argument('--min-noise-ratio', type=float, default=1e-3, help='of new')
+    ap.add_argument('--friction-features', type=float, default=0.1, help='of new, rad/s')
     args = ap.parse_args()
     stream = realistic_stream(duration=args.duration, torque_noise=args.torque_noise,
                               seed=args.seed)
@@ -122,15 +126,20 @@ def main() -> None:
                                                             rel_error=0.1)), 'full')
     print(f'realistic sensing (1000 counts/rev, 150 Hz drive velocity, effort = command, '
           f'{args.torque_noise} N·m torque noise, 10 % drops), {args.duration} s, seed '
-          f'{args.seed}; prequential RMS N·m over the second half')
+          f'{args.seed}; new: window {args.window} s, min_noise_ratio {args.min_noise_ratio}, '
+          f'friction_features {args.friction_features}; prequential RMS N·m over the second half')
     print(f"{'':14}" + ''.join(f'{n:>9}' for n in NAMES) + f"{'mean':>9} | tick µs med / max")
     for name, old in (('old', True), ('new', False)):
-        probe, ticks = run(stream, prior, old, args.seed)
+        if old and args.new_only:
+            continue
+        probe, ticks = run(stream, prior, old, args.seed, args.window,
+                           min_noise_ratio=args.min_noise_ratio,
+                           friction_features=args.friction_features)
         half = len(probe.err) // 2
         rows = {'prior alone': np.array(probe.prior_err[half:]),
                 f'SOGP {name}': np.array(probe.err[half:])}
         for label, e in rows.items():
-            if label == 'prior alone' and old is False:
+            if label == 'prior alone' and not old and not args.new_only:
                 continue
             r = np.sqrt(np.mean(e**2, axis=0))
             tail = (f' | {np.median(ticks):6.0f} / {ticks.max():6.0f}'

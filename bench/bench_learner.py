@@ -140,7 +140,8 @@ def main() -> None:
           f'OPENBLAS_NUM_THREADS={threads}; times in µs '
           f'(median / p99 over {reps} calls); {options}')
     cols = ('observe', 'predict mean', 'predict m+std', 'tick (1 seg)', 'obs+pred+tick')
-    hdr = f"{'M':>4} {'samples':>8} {'BVs':>9} | " + ' | '.join(f'{c:>13}' for c in cols)
+    hdr = (f"{'M':>4} {'samples':>8} {'BVs':>9} | " + ' | '.join(f'{c:>13}' for c in cols)
+           + f" | {'tick max':>8}")
     print(hdr)
     print('-' * len(hdr))
     for mb in args.max_basis:
@@ -152,7 +153,8 @@ def main() -> None:
                 f'{np.median(t):6.0f} /{np.percentile(t, 99):6.0f}'
                 for t in (t_obs, t_mean, t_pred, t_tick, total)
             ]
-            print(f'{m:>4} {cp:>8} {sizes.min():>4}-{sizes.max():<4} | ' + ' | '.join(cells))
+            print(f'{m:>4} {cp:>8} {sizes.min():>4}-{sizes.max():<4} | ' + ' | '.join(cells)
+                  + f' | {t_tick.max():8.0f}')
 
 
 if __name__ == '__main__':
