@@ -36,7 +36,7 @@ by least squares on the actual message stamps, a local polynomial over a window 
 messages and evaluate it at the window *centre*: no phase error, at the price of a delay of half
 a window.  The torque target is paired with the differentiator's own weights.
 
-:class:`SampleEstimator` (the default) uses a window in SECONDS (``window``, 40 ms by default),
+:class:`SampleEstimator` (the default) uses a window in SECONDS (``window``, 80 ms by default),
 whatever the message rate, spacing, gaps and drops.  With a linear differentiator
 q̈̂ = Σ_i c_i y_i of the window's samples y_i at stamps t_0 < … < t_{W−1} and a torque τ_k held
 over step k = (t_{k−1}, t_k] (``effort`` of message k, see CONVENTIONS.md), the plant's
@@ -255,7 +255,7 @@ class SampleEstimator:
     n_joints
         Number of joints n.
     window
-        Window length T, s (> 0; default 0.04): each sample is fitted to the messages of the last
+        Window length T, s (> 0; default 0.08): each sample is fitted to the messages of the last
         T seconds and is T/2 old.
     order
         Polynomial order of the fit (2 or 3; default 3, exact for constant jerk also with
@@ -267,14 +267,14 @@ class SampleEstimator:
     max_gap
         Longest allowed gap between consecutive messages in the window, s (default T/4).
     capacity
-        Messages kept (default 1024: a 40 ms window up to 25 kHz).
+        Messages kept (default 1024: an 80 ms window up to 12 kHz).
 
     """
 
     def __init__(
         self,
         n_joints: int,
-        window: float = 0.04,
+        window: float = 0.08,
         order: int = 3,
         source: str = 'position',
         min_messages: int = 8,

@@ -109,7 +109,7 @@ class LearnerComponent:
         diagnostics_rate_hz: float = 1.0,
         learning_enabled: bool = True,
         report_timing: bool = True,
-        sample_window: float = 0.04,
+        sample_window: float = 0.08,
         sample_source: str = 'position',
         sample_min_messages: int = 8,
     ) -> None:

@@ -75,7 +75,7 @@ LEARNER_SCHEMA = ParamSchema(
                   '(simulation only)', '[0, 1)'),
         ParamSpec('model_seed', int, 0, '', 'seed of the a-priori model error', '>=0'),
         ParamSpec('update_rate_hz', float, 100.0, 'Hz', 'learner tick rate', '>0'),
-        ParamSpec('sample_window', float, 0.04, 's',
+        ParamSpec('sample_window', float, 0.08, 's',
                   'window of the zero-phase training-sample fit on the message stamps '
                   '(samples are half a window old)', '(0, 1]'),
         ParamSpec('sample_source', str, 'position', '',

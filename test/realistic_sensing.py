@@ -91,12 +91,15 @@ def realistic_stream(
     seed: int = 0,
     amplitude: float = 0.4,
     ideal_sensing: bool = False,
+    speed: float = 1.0,
 ) -> Stream:
     """
     Run the plant for ``duration`` s and return the messages and the truth (see module).
 
     ``ideal_sensing``: every step is published with the true q, qd and the applied torque as
     effort (only the torque noise remains: the per-step jitter of the applied torque).
+    ``speed`` scales the frequencies of the motion (0.31–0.61 Hz at 1) and divides its amplitude
+    (0.4 rad at 1, ``amplitude``) by the same factor, so that velocities stay comparable.
     """
     rng = np.random.default_rng(seed)
     params = default_puma560()
@@ -105,8 +108,8 @@ def realistic_stream(
     dyn = RigidBodyDynamics(model)
     sim = PumaSimulator(model, None, dt=h, substeps=1, effort_limits=np.full(n, np.inf))
     q0 = np.array([0.0, -0.6, 0.4, 0.0, 0.5, 0.0])
-    amp = amplitude * np.array([1.0, 0.6, 0.8, 1.2, 1.0, 1.5])
-    freq = np.array([0.31, 0.43, 0.37, 0.53, 0.47, 0.61])
+    amp = amplitude / speed * np.array([1.0, 0.6, 0.8, 1.2, 1.0, 1.5])
+    freq = speed * np.array([0.31, 0.43, 0.37, 0.53, 0.47, 0.61])
     K = int(round(duration / h))
     t = np.arange(K + 1) * h
     qr, qdr, qddr = reference(t, q0, amp, freq)

@@ -76,24 +76,24 @@ def test_default_is_the_time_window_estimator_on_irregular_stamps():
     learner = RecordingLearner()
     comp = LearnerComponent(learner, NAMES, report_timing=False)
     assert isinstance(comp.estimator, SampleEstimator)
-    assert comp.estimator.window == pytest.approx(0.04)
+    assert comp.estimator.window == pytest.approx(0.08)
     rng = np.random.default_rng(0)
-    stamps = np.cumsum(rng.uniform(1e-3, 5e-3, 60))  # ~330 Hz with gaps, like the ROS graph
+    stamps = np.cumsum(rng.uniform(1e-3, 5e-3, 90))  # ~330 Hz with gaps, like the ROS graph
     _send(comp, stamps)
     comp.update(int(stamps[-1] * 1e9))
     q, qd, qdd, tau = learner.samples[-1]
     np.testing.assert_allclose(qdd, [2.0, -1.0], rtol=1e-6)  # positions rounded in float
     np.testing.assert_allclose(tau, [2.0, -1.0], rtol=1e-12)
-    # the sample is the window centre, not the newest message: q̇ = a·t_c with t_c ≈ t_N − 20 ms
+    # the sample is the window centre, not the newest message: q̇ = a·t_c with t_c ≈ t_N − 40 ms
     tc = qd[0] / 2.0
-    assert stamps[-1] - 0.021 < tc < stamps[-1] - 0.019 + 0.003
+    assert stamps[-1] - 0.041 < tc < stamps[-1] - 0.039 + 0.003
 
 
 def test_too_few_messages_are_counted_in_the_diagnostics():
     learner = RecordingLearner()
     comp = LearnerComponent(learner, NAMES, report_timing=False)
-    _send(comp, np.arange(1, 8) * 10e-3)  # 100 Hz: 5 messages per 40 ms window
-    comp.update(80_000_000)
+    _send(comp, np.arange(1, 8) * 20e-3)  # 50 Hz: 5 messages per 80 ms window
+    comp.update(140_000_000)
     assert learner.samples == []
     assert comp.diagnostics()['samples_skipped/too_few_messages'] == 1
 
