@@ -51,10 +51,13 @@ hyperparameters: first the joint's BVs older than the buffer (the summary of old
 the buffer from its oldest sample on, at most ``rebuild_updates_per_tick`` SOGP updates per
 ``tick()``; samples that arrive meanwhile enter the buffer and are fed too.  The old model serves
 predictions (and keeps learning) until the new one has caught up with the newest sample, then it
-is swapped in.  The same rebuild is scheduled (with unchanged hyperparameters) after the SOGP
-had to repair a joint that lost definiteness (``check_health`` / the per-update checks), which
-repairs the joint at once from its BVs alone.  ``replay_size = 0`` gives the earlier behaviour:
-an immediate rebuild from the BVs and the hyperparameter window.
+is swapped in.  Runs whose hyperparameters differ from the model's by at most ``swap_threshold``
+(log units) keep the model: a sparse model with a full basis is path dependent, so any rebuild
+re-rolls its basis.  A joint that lost definiteness (``check_health`` / the per-update checks)
+is repaired by the SOGP keeping its mean; only if that is impossible is it rebuilt from its BVs
+at once and then on the replay buffer as above, with unchanged hyperparameters.
+``replay_size = 0`` gives the earlier behaviour: an immediate rebuild from the BVs and the
+hyperparameter window.
 
 The objective of a run is the exact GP NLML on a buffer = the joint's BVs with their stored
 residual targets (a spread-out summary of everything seen, chosen by novelty) plus the last
@@ -352,8 +355,11 @@ class SogpLearner:
         """
         Advance the hyperparameter optimiser by one segment (≤ 1 NLML evaluation per joint).
 
-        Round-robin mode: one joint per call.  When a joint's run finishes with accepted new
-        hyperparameters, they are installed and that joint's posterior is rebuilt.
+        Round-robin mode: one joint per call.  First, pending rebuilds advance by at most
+        ``rebuild_updates_per_tick`` updates.  When a joint's run finishes with accepted
+        hyperparameters that differ by more than ``swap_threshold``, a rebuild of that joint on
+        the replay buffer starts (swapped in when done); a joint with a pending rebuild pauses
+        its optimiser.
         """
         self.n_ticks += 1
         if self._builds:
@@ -640,11 +646,13 @@ class SogpLearner:
             rb_first = int(np.asarray(arrays['replay_first_id']).reshape(-1)[0])
             k = rb_z.shape[0]
             if (rb_z.shape != (k, dg) or rb_r.shape != (k, self.n_joints)
-                    or k > self.replay_size or rb_first + k != n_seen
+                    or rb_first + k != n_seen
                     or not (np.all(np.isfinite(rb_z)) and np.all(np.isfinite(rb_r)))):
                 raise ValueError(
-                    f'saved replay buffer must hold the last k <= {self.replay_size} samples '
-                    f'(k, {dg}) and (k, {self.n_joints}), finite')
+                    f'saved replay buffer must hold the last k samples, (k, {dg}) and '
+                    f'(k, {self.n_joints}), finite')
+            keep = min(k, self.replay_size)  # a smaller buffer keeps the newest samples
+            rb_z, rb_r, rb_first = rb_z[k - keep:], rb_r[k - keep:], n_seen - keep
         else:  # files written before the replay buffer existed: start with an empty buffer
             rb_z, rb_r = np.zeros((0, dg)), np.zeros((0, self.n_joints))
             rb_first = n_seen
