@@ -115,7 +115,7 @@ def main() -> None:
     ap.add_argument('--duration', type=float, default=40.0, help='simulated s')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--torque-noise', type=float, default=0.5, help='N·m per plant step')
-    ap.add_argument('--window', type=float, default=0.04, help='sample_window of new, s')
+    ap.add_argument('--window', type=float, default=0.08, help='sample_window of new, s')
     ap.add_argument('--new-only', action='store_true', help='skip the old code')
     ap.add_argument('--min-noise-ratio', type=float, default=1e-3, help='of new')
     ap.add_argument('--friction-features', type=float, default=0.1, help='of new, rad/s')

@@ -49,7 +49,8 @@ Swaps without information loss: every sample is also kept in a bounded replay bu
 ``replay_size`` samples).  An accepted run starts building a new model for its joint with the new
 hyperparameters: first the joint's BVs older than the buffer (the summary of older data), then
 the buffer from its oldest sample on, at most ``rebuild_updates_per_tick`` SOGP updates per
-``tick()``; samples that arrive meanwhile enter the buffer and are fed too.  The old model serves
+``tick()``; samples that arrive meanwhile enter the buffer and are fed too.  Joints installed
+while a build runs are queued and built together next (one vectorised update per sample).  The old model serves
 predictions (and keeps learning) until the new one has caught up with the newest sample, then it
 is swapped in.  Runs whose hyperparameters differ from the model's by at most ``swap_threshold``
 (log units) keep the model: a sparse model with a full basis is path dependent, so any rebuild
@@ -81,12 +82,19 @@ from .sogp import SparseOnlineGPBank
 
 
 class _Build:
-    """A model for one joint being built on the replay buffer (swapped in when caught up)."""
+    """
+    New models for a set of joints, built together on the replay buffer.
 
-    def __init__(self, shadow: SparseOnlineGPBank, prefix: tuple[np.ndarray, ...],
-                 next_id: int) -> None:
+    ``shadow`` has one output per joint of the learner (so that each buffered sample costs one
+    vectorised update for all of them); only the outputs in ``joints`` are swapped in.  Each
+    joint's prefix (its BVs older than the buffer) is fed to its output alone first.
+    """
+
+    def __init__(self, shadow: SparseOnlineGPBank, joints: list[int],
+                 prefixes: list[tuple[int, np.ndarray, np.ndarray, int]], next_id: int) -> None:
         self.shadow = shadow
-        self.prefix_X, self.prefix_y, self.prefix_ids = prefix
+        self.joints = joints
+        self.prefixes = prefixes  # (output, x (d,), y, id) in feeding order
         self.prefix_pos = 0
         self.next_id = next_id
 
@@ -258,7 +266,8 @@ class SogpLearner:
         self._rb_z = np.zeros((self.replay_size, dg))
         self._rb_r = np.zeros((self.replay_size, n))
         self._rb_first_id = 0  # id of the first sample stored since reset/load
-        self._builds: dict[int, _Build] = {}
+        self._build: _Build | None = None
+        self._queued: dict[int, tuple[Kernel, float]] = {}  # joint -> (kernel, noise)
         self.gp.on_failure = self._on_gp_failure
 
     # ------------------------------------------------------------------ helpers
@@ -362,7 +371,7 @@ class SogpLearner:
         its optimiser.
         """
         self.n_ticks += 1
-        if self._builds:
+        if self._build is not None or self._queued:
             self._advance_builds()
         if not self.adapt_hyperparameters:
             return
@@ -372,7 +381,7 @@ class SogpLearner:
             joints = [self._next_joint]
             self._next_joint = (self._next_joint + 1) % self.n_joints
         for j in joints:
-            if j in self._builds:  # the next run starts on the snapshot of the rebuilt model
+            if j in self.builds_pending:  # the next run starts on the rebuilt model's snapshot
                 continue
             new = self._adapters[j].step()
             if new is None:
@@ -385,7 +394,7 @@ class SogpLearner:
 
     def _install(self, j: int, kernel: Kernel, noise: float) -> None:
         if self.replay_size:
-            self._builds[j] = self._new_build(j, kernel, noise)
+            self._queued[j] = (kernel, noise)
             return
         Z, R, ids = self._window_arrays()
         keep = ~np.isin(ids, self.gp.basis_ids(j))
@@ -402,47 +411,55 @@ class SogpLearner:
         """Sample ids (k,) held in the replay buffer, oldest first."""
         return np.arange(self._oldest_replay_id(), self.gp.n_observed, dtype=np.int64)
 
-    def _new_build(self, j: int, kernel: Kernel, noise: float) -> _Build:
-        """Start a model of joint j with (kernel, noise): old BVs first, then the buffer."""
+    def _new_build(self) -> _Build:
+        """Start building the queued joints: their old BVs first, then the buffer for all."""
         gp = self.gp
-        shadow = SparseOnlineGPBank([kernel], [noise], gp.n_inputs, gp.max_basis, gp.tolerance,
+        kernels, noise = list(gp.kernels), gp.noise
+        for j, (k, nz) in self._queued.items():
+            kernels[j], noise[j] = k, nz
+        shadow = SparseOnlineGPBank(kernels, noise, gp.n_inputs, gp.max_basis, gp.tolerance,
                                     gp.duplicate_tolerance)
         oldest = self._oldest_replay_id()
-        bv, tg = gp.basis(j)
-        ids = gp.basis_ids(j)
-        keep = ids < oldest
-        return _Build(shadow, (bv[keep], tg[keep], ids[keep]), oldest)
+        joints = sorted(self._queued)
+        prefixes = []
+        for j in joints:
+            bv, tg = gp.basis(j)
+            ids = gp.basis_ids(j)
+            prefixes += [(j, bv[i], float(tg[i]), int(ids[i])) for i in np.flatnonzero(
+                ids < oldest)]
+        self._queued = {}
+        return _Build(shadow, joints, prefixes, oldest)
 
     def _on_gp_failure(self, j: int) -> None:
-        """Joint j lost definiteness and was repaired from its BVs: rebuild it on the buffer."""
-        if self.replay_size and j not in self._builds:
-            self._builds[j] = self._new_build(j, self.gp.kernels[j], float(self.gp.noise[j]))
+        """Joint j could not be repaired and was rebuilt from its BVs: rebuild it on the buffer."""
+        if self.replay_size and j not in self.builds_pending:
+            self._queued[j] = (self.gp.kernels[j], float(self.gp.noise[j]))
 
     def _advance_builds(self) -> None:
-        """Spend ≤ rebuild_updates_per_tick SOGP updates on pending builds; swap in when done."""
+        """Spend ≤ rebuild_updates_per_tick SOGP updates on the build; swap in when done."""
+        if self._build is None:
+            self._build = self._new_build()
+        b = self._build
         budget = self.rebuild_updates_per_tick
-        for j in sorted(self._builds):
-            b = self._builds[j]
-            while budget > 0 and b.prefix_pos < b.prefix_y.size:
-                k = b.prefix_pos
-                b.shadow.update_output(0, b.prefix_X[k], b.prefix_y[k], int(b.prefix_ids[k]))
-                b.prefix_pos += 1
-                budget -= 1
-            # samples overwritten before they were fed are skipped (a buffer too small for
-            # the arrival rate and budget); the newest replay_size samples are always there
-            b.next_id = max(b.next_id, self._oldest_replay_id())
-            newest = self.gp.n_observed
-            while budget > 0 and b.next_id < newest:
-                i = b.next_id % self.replay_size
-                b.shadow.update_output(0, self._rb_z[i], self._rb_r[i, j], b.next_id)
-                b.next_id += 1
-                budget -= 1
-            if b.prefix_pos == b.prefix_y.size and b.next_id >= newest:
-                self.gp.install_output(j, b.shadow)
-                del self._builds[j]
+        while budget > 0 and b.prefix_pos < len(b.prefixes):
+            j, x, y, sid = b.prefixes[b.prefix_pos]
+            b.shadow.update_output(j, x, y, sid)
+            b.prefix_pos += 1
+            budget -= 1
+        # samples overwritten before they were fed are skipped (a buffer too small for the
+        # arrival rate and budget); the newest replay_size samples are always there
+        b.next_id = max(b.next_id, self._oldest_replay_id())
+        newest = self.gp.n_observed
+        while budget > 0 and b.next_id < newest:
+            i = b.next_id % self.replay_size
+            b.shadow.update_all(self._rb_z[i], self._rb_r[i], b.next_id)
+            b.next_id += 1
+            budget -= 1
+        if b.prefix_pos == len(b.prefixes) and b.next_id >= newest:
+            for j in b.joints:
+                self.gp.install_output(j, b.shadow, j)
                 self.n_swaps[j] += 1
-            if budget <= 0:
-                break
+            self._build = None
 
     def rebuild(self, joint: int | None = None) -> None:
         """
@@ -461,8 +478,9 @@ class SogpLearner:
 
     @property
     def builds_pending(self) -> list[int]:
-        """Joints whose rebuilt model is not swapped in yet."""
-        return sorted(self._builds)
+        """Joints whose rebuilt model is not swapped in yet (being built or queued)."""
+        building = self._build.joints if self._build is not None else []
+        return sorted(set(building) | set(self._queued))
 
     def predict(self, q: Any, qd: Any, qdd: Any) -> tuple[np.ndarray, np.ndarray]:
         """
@@ -497,7 +515,7 @@ class SogpLearner:
             'max_basis': int(self.max_basis),
             'kernel': self.kernel_type,
             'replay_samples': int(min(self.gp.n_observed - self._rb_first_id, self.replay_size)),
-            'rebuilds_pending': len(self._builds),
+            'rebuilds_pending': len(self.builds_pending),
             'repairs': int(self.gp.n_repairs),
         }
         sizes = self.gp.basis_size
@@ -557,7 +575,7 @@ class SogpLearner:
             k0, ln0 = initial_guess(Z, R[:, j], self.kernel_type)
             fits.append(batch_fit(Z, R[:, j], k0, ln0))
         self.scaling = scaling
-        self._builds.clear()
+        self._build, self._queued = None, {}
         for j, fit in enumerate(fits):
             self._adapters[j].set_log_params(fit.log_params)
             self.gp.rebuild(j, fit.kernel, float(np.exp(fit.log_noise)))
@@ -565,7 +583,7 @@ class SogpLearner:
     def reset(self) -> None:
         """Forget all data (BVs, window, optimiser runs); keep hyperparameters and scaling."""
         self.gp.reset()
-        self._builds.clear()
+        self._build, self._queued = None, {}
         self._rb_first_id = 0
         self._win_count = 0
         self._win_id[...] = -1
@@ -679,7 +697,7 @@ class SogpLearner:
         self._scaling_given = bool(counters[3])
         self.n_swaps = swaps.copy()
         self.gp.on_failure = self._on_gp_failure
-        self._builds.clear()
+        self._build, self._queued = None, {}
         self._rb_z = np.zeros((self.replay_size, dg))
         self._rb_r = np.zeros((self.replay_size, self.n_joints))
         if rb_z.shape[0]:

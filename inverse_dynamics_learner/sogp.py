@@ -524,6 +524,10 @@ class SparseOnlineGPBank:
         """
         self._update(slice(output, output + 1), x[None, :], np.array([y]), int(sample_id))
 
+    def update_all(self, x: np.ndarray, y: np.ndarray, sample_id: int) -> None:
+        """Do ``update_output`` for every output at once: x (d,), y (n,) float64, finite."""
+        self._update(slice(None), x[None, :], y, int(sample_id))
+
     def install_output(
         self, output: int, source: SparseOnlineGPBank, source_output: int = 0
     ) -> None:

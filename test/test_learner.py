@@ -380,7 +380,8 @@ def test_swap_to_new_hyperparameters_rebuilds_on_the_replay_buffer():
             a._install(j, scratch.kernels[j], float(scratch.noise[j]))
         ticks = _finish_builds(a, b, more)
         if name == 'replay':
-            assert 2 * 1000 / 100 <= ticks <= 2 * 1000 / 100 + 3  # bounded work per tick
+            # both joints are built together: one vectorised update per buffered sample
+            assert 1000 / 100 <= ticks <= 1000 / 100 + 3  # bounded work per tick
             assert np.all(a.n_swaps == 1)
         rmse[name] = _rmse(a, test)
     ref = _rmse(scratch, test)
