@@ -52,9 +52,9 @@ the buffer from its oldest sample on, at most ``rebuild_updates_per_tick`` SOGP 
 ``tick()``; samples that arrive meanwhile enter the buffer and are fed too.  Joints installed
 while a build runs are queued and built together next (one vectorised update per sample).
 The old model serves predictions (and keeps learning) until the new one has caught up with the
-newest sample, then it is swapped in.  Runs whose hyperparameters differ from the model's by at most ``swap_threshold``
-(log units) keep the model: a sparse model with a full basis is path dependent, so any rebuild
-re-rolls its basis.  A joint that lost definiteness (``check_health`` / the per-update checks)
+newest sample, then it is swapped in.  Runs whose hyperparameters differ from the model's by
+at most ``swap_threshold`` (log units) keep the model: a sparse model with a full basis is path
+dependent, so any rebuild re-rolls its basis.  A joint that lost definiteness (``check_health`` / the per-update checks)
 is repaired by the SOGP keeping its mean; only if that is impossible is it rebuilt from its BVs
 at once and then on the replay buffer as above, with unchanged hyperparameters.
 ``replay_size = 0`` gives the earlier behaviour: an immediate rebuild from the BVs and the
