@@ -47,18 +47,17 @@ accepted, and the next run starts from the new point on a fresh data snapshot.
 
 Swaps without information loss: every sample is also kept in a bounded replay buffer (the last
 ``replay_size`` samples).  An accepted run starts building a new model for its joint with the new
-hyperparameters: first the joint's BVs older than the buffer (the summary of older data), then
-the buffer from its oldest sample on, at most ``rebuild_updates_per_tick`` SOGP updates per
-``tick()``; samples that arrive meanwhile enter the buffer and are fed too.  Joints installed
-while a build runs are queued and built together next (one vectorised update per sample).
-The old model serves predictions (and keeps learning) until the new one has caught up with the
-newest sample, then it is swapped in.  Runs whose hyperparameters differ from the model's by
-at most ``swap_threshold`` (log units) keep the model: a sparse model with a full basis is path
-dependent, so any rebuild re-rolls its basis.  A joint that lost definiteness (``check_health`` / the per-update checks)
-is repaired by the SOGP keeping its mean; only if that is impossible is it rebuilt from its BVs
-at once and then on the replay buffer as above, with unchanged hyperparameters.
-``replay_size = 0`` gives the earlier behaviour: an immediate rebuild from the BVs and the
-hyperparameter window.
+hyperparameters: first the joint's BVs older than the buffer (the summary of older data), then the
+buffer from its oldest sample on, at most ``rebuild_updates_per_tick`` SOGP updates per ``tick()``;
+samples that arrive meanwhile enter the buffer and are fed too.  Joints installed while a build
+runs are queued and built together next (one vectorised update per sample).  The old model serves
+predictions (and keeps learning) until the new one has caught up with the newest sample, then it is
+swapped in.  Runs whose hyperparameters differ from the model's by at most ``swap_threshold`` (log
+units) keep the model: a sparse model with a full basis is path dependent, so any rebuild re-rolls
+its basis.  A joint that lost definiteness (``check_health`` / the per-update checks) is repaired
+by the SOGP keeping its mean; only if that is impossible is it rebuilt from its BVs at once and
+then on the replay buffer as above, with unchanged hyperparameters.  ``replay_size = 0`` gives the
+earlier behaviour: an immediate rebuild from the BVs and the hyperparameter window.
 
 The objective of a run is the exact GP NLML on a buffer = the joint's BVs with their stored
 residual targets (a spread-out summary of everything seen, chosen by novelty) plus the last
