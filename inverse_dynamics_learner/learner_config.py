@@ -85,9 +85,17 @@ LEARNER_SCHEMA = ParamSchema(
                   'simulation only', MODEL_ERROR_SCOPES),
         ParamSpec('model_seed', int, 0, '', 'seed of the a-priori model error', '>=0'),
         ParamSpec('update_rate_hz', float, 100.0, 'Hz', 'learner tick rate', '>0'),
-        ParamSpec('acceleration_half_window', int, 5, 'samples',
-                  'half window h of the acceleration estimator (samples are h ms old)',
-                  '[1, 100]'),
+        ParamSpec('sample_window', float, 0.08, 's',
+                  'window of the zero-phase training-sample fit on the message stamps '
+                  '(samples are half a window old)', '(0, 1]'),
+        ParamSpec('sample_source', str, 'position', '',
+                  'signal differentiated for the acceleration: quantised but unlagged positions, '
+                  'or the drive velocities', ('position', 'velocity')),
+        ParamSpec('sample_min_messages', int, 8, 'messages',
+                  'a sample window with fewer messages gives no sample (counted)', '[5, 100000]'),
+        ParamSpec('acceleration_half_window', int, 0, 'messages',
+                  'deprecated: 0 = use sample_window; h > 0 = the old estimator over 2h + 1 '
+                  'messages (velocity fit, mean of the two centre efforts)', '[0, 100]'),
         ParamSpec('diagnostics_rate_hz', float, 1.0, 'Hz', 'rate of /learner/diagnostics', '>0'),
         ParamSpec('learning_enabled', bool, True, '', 'learn from incoming samples'),
         ParamSpec('model_path', str, '', '', 'start from this saved model (.npz), if set'),
@@ -105,6 +113,15 @@ LEARNER_SCHEMA = ParamSchema(
                   'adapt hyperparameters online (one NCG segment per tick)'),
         ParamSpec('sogp.window', int, 50, 'samples',
                   'recent samples added to the BVs in the hyperparameter objective', '[1, 1000]'),
+        ParamSpec('sogp.replay_size', int, 3000, 'samples',
+                  'recent samples kept to rebuild a model after a hyperparameter swap '
+                  '(0 = rebuild at once from the basis vectors and the window)', '[0, 1000000]'),
+        ParamSpec('sogp.rebuild_updates_per_tick', int, 20, 'updates',
+                  'SOGP updates per tick spent on a pending rebuild (the old model serves until '
+                  'it is done)', '[1, 1000000]'),
+        ParamSpec('sogp.swap_threshold', float, 0.1, 'log units',
+                  "install new hyperparameters only if one differs from the model's by more "
+                  'than this in log space', '>=0'),
         ParamSpec('sogp.friction_features', float, 0.1, 'rad/s',
                   'velocity scale v of the GP inputs tanh(qd/v) added for Coulomb friction '
                   '(0 = off)', '>=0'),
@@ -161,6 +178,9 @@ def build_learner(
             window=params['sogp.window'],
             friction_features=params['sogp.friction_features'],
             min_noise_ratio=params['sogp.min_noise_ratio'],
+            replay_size=params['sogp.replay_size'],
+            rebuild_updates_per_tick=params['sogp.rebuild_updates_per_tick'],
+            swap_threshold=params['sogp.swap_threshold'],
         )
     if kind == 'lwpr':
         from inverse_dynamics_learner.lwpr import LwprLearner
