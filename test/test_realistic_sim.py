@@ -404,3 +404,19 @@ def test_default_section_is_the_realistic_world() -> None:
     # plant friction differs from the prior's (RTB) levels by tens of per cent
     ratio = sim.friction.coulomb_pos / PARAMS.link_coulomb_pos
     assert np.all(np.abs(ratio - 1) >= 0.15)
+
+
+def test_ros_node_plant_is_the_runner_plant() -> None:
+    """The puma_sim node's builder gives the runner's realistic plant, message for message."""
+    from sim_node import node_setup
+    from sim_node.cli import load_run_config
+
+    config = load_run_config(None, [])
+    runner_plant = build_closed_loop(config).plant
+    node_plant = node_setup.build_plant_component(config['puma_sim'], config['controller'])
+    commands = np.random.default_rng(8).normal(0.0, 5.0, (300, 6))
+    a = _run_commands(runner_plant, commands)
+    b = _run_commands(node_plant, commands)
+    assert len(a) == len(b) == 299                       # the realistic 1 ms latency
+    assert [rm.serialize(m) for m in a] == [rm.serialize(m) for m in b]
+    assert isinstance(node_plant.simulator.friction, StickSlipFriction)
