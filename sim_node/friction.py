@@ -251,8 +251,6 @@ class StickSlipFriction:
         self._half_sum = 0.5 * (cp + cn)
         self._rm1 = ratio - 1.0
         self._inv_vs = 1.0 / vs
-        self._s = np.empty(n)
-        self._e = np.empty(n)
 
     @classmethod
     def from_parameters(
@@ -291,22 +289,3 @@ class StickSlipFriction:
         return tc * (1.0 + self._rm1 * np.exp(-(v * self._inv_vs) ** 2)) + self.viscous * v
 
     __call__ = torque
-
-    def torque_into(self, qd: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Fast unchecked (n,) path of `torque` for the simulator; writes into ``out``."""
-        s, e = self._s, self._e
-        np.multiply(qd, self._inv_vs, out=e)
-        np.square(e, out=e)
-        np.negative(e, out=e)
-        np.exp(e, out=e)
-        e *= self._rm1
-        e += 1.0
-        np.sign(qd, out=s)
-        np.multiply(self._half_diff, s, out=out)
-        np.abs(s, out=s)
-        s *= self._half_sum
-        out += s
-        out *= e
-        np.multiply(self.viscous, qd, out=s)
-        out += s
-        return out

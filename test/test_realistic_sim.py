@@ -420,3 +420,17 @@ def test_ros_node_plant_is_the_runner_plant() -> None:
     assert len(a) == len(b) == 299                       # the realistic 1 ms latency
     assert [rm.serialize(m) for m in a] == [rm.serialize(m) for m in b]
     assert isinstance(node_plant.simulator.friction, StickSlipFriction)
+
+
+def test_stick_slip_law_matches_its_formula_and_differs_from_the_prior_shape() -> None:
+    f = StickSlipFriction.from_parameters(PARAMS, stiction_ratio=1.3, stribeck_velocity=0.02)
+    v = np.linspace(-0.5, 0.5, 101)[:, None] * np.ones(6)
+    tc = np.where(v > 0, PARAMS.link_coulomb_pos, PARAMS.link_coulomb_neg)
+    want = np.where(v == 0, 0.0, tc * (1 + 0.3 * np.exp(-(v / 0.02) ** 2))) \
+        + PARAMS.link_viscous * v
+    np.testing.assert_allclose(f(v), want, rtol=1e-12, atol=1e-12)
+    prior = FrictionModel.from_parameters(PARAMS)            # tanh(q̇/0.05): a smooth law
+    small = np.full(6, 0.01)
+    assert np.all(f(small) > 1.25 * prior(small))           # stiction, not a smooth ramp
+    with pytest.raises(ValueError, match='stiction_ratio'):
+        StickSlipFriction(np.ones(6), np.ones(6), -np.ones(6), stiction_ratio=0.9)
