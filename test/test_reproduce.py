@@ -100,10 +100,24 @@ def test_cli_rejects_unknown_part(tmp_path: Path) -> None:
 
 @pytest.fixture(scope='module')
 def quick(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
-    """Run ``invdyn reproduce --quick --only full timing`` once (CLI path, 2 processes)."""
+    """
+    Run ``invdyn reproduce --quick --only full timing`` once (CLI path, 2 processes).
+
+    In the ideal world: these are the paper's claims, made in its exact world. The reproduce
+    code reads its configs with ``sim_node.cli.load_run_config`` (whose defaults are now the
+    realistic world), so the ideal world's overrides are put first there (forked workers
+    inherit it).
+    """
+    import sim_node.cli as cli
+    from sim_node.worlds import override_strings
+
     out = tmp_path_factory.mktemp('reproduce')
-    code = main(['reproduce', '--quick', '--only', 'full', 'timing', '--jobs', '2',
-                 '--out', str(out)])
+    real = cli.load_run_config
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cli, 'load_run_config', lambda path, overrides=(): real(
+            path, override_strings('ideal') + list(overrides)))
+        code = main(['reproduce', '--quick', '--only', 'full', 'timing', '--jobs', '2',
+                     '--out', str(out)])
     assert code == 0
     report = json.loads((out / 'report.json').read_text())
     return out, report
