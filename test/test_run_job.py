@@ -46,6 +46,7 @@ import pytest
 from sim_node.cli import load_run_config, main
 from sim_node.run_job import run_closed_loop
 from sim_node.scenario import build_closed_loop, SCHEMAS
+from sim_node.worlds import override_strings
 
 REPO = Path(__file__).resolve().parents[1]
 # A short asterisk (2 rays, 1.6 s period) keeps the end-to-end runs quick.
@@ -148,8 +149,11 @@ def test_report_json_is_complete(short_run):
 
 
 def test_sogp_learning_beats_rigid_body_model_and_improves(tmp_path):
-    base = ['controller.asterisk.n_rays=4', 'invdyn.plots=false', 'invdyn.progress=false',
-            'invdyn.record=false', 'invdyn.duration=16.0']  # 5 cycles of 3.2 s
+    # In the ideal world, where these thresholds were set; the realistic world's targets
+    # (issue 9: >= 2x better than the model alone over 96 s) belong to the learner's tests.
+    base = override_strings('ideal') + [
+        'controller.asterisk.n_rays=4', 'invdyn.plots=false', 'invdyn.progress=false',
+        'invdyn.record=false', 'invdyn.duration=16.0']  # 5 cycles of 3.2 s
     devnull = open(os.devnull, 'w')
     sogp = run_closed_loop(load_run_config(None, base), tmp_path / 'sogp', stream=devnull)
     none = run_closed_loop(load_run_config(None, base + ['learner.learner=none']),
