@@ -86,12 +86,15 @@ def urdf_prior(params: Mapping[str, Any], default_urdf: str | Path | None = None
     return prior
 
 
-def build_learner_component(params: Mapping[str, Any], prior: Any) -> LearnerComponent:
+def build_learner_component(params: Mapping[str, Any], prior: Any,
+                            report_timing: bool = True) -> LearnerComponent:
     """
     Return the learner component for a validated ``learner`` section and a prior.
 
     A non-empty ``model_path`` starts from that saved model (``model_io.load_learner`` with
-    ``prior``), as the runner does; otherwise a fresh learner (``build_learner``) is built.
+    ``prior``); otherwise a fresh learner (``build_learner``) is built. The ROS node and the
+    runner both build their learner here; the runner passes ``report_timing=False`` so that
+    its logs are reproducible.
     """
     learner = build_learner(params, prior, seed=params['model_seed'])
     if params['model_path']:
@@ -104,4 +107,4 @@ def build_learner_component(params: Mapping[str, Any], prior: Any) -> LearnerCom
         sample_window=params['sample_window'], sample_source=params['sample_source'],
         sample_min_messages=params['sample_min_messages'],
         diagnostics_rate_hz=params['diagnostics_rate_hz'],
-        learning_enabled=params['learning_enabled'])
+        learning_enabled=params['learning_enabled'], report_timing=report_timing)

@@ -44,10 +44,10 @@ from typing import Any
 
 from inverse_dynamics_learner.learner_component import LearnerComponent
 from inverse_dynamics_learner.learner_config import (
-    build_learner,
     DEFAULT_JOINT_NAMES,
     LEARNER_SCHEMA,
 )
+from inverse_dynamics_learner.learner_setup import build_learner_component
 from inverse_dynamics_learner.params import Config, ParamSchema, ParamSpec
 from inverse_dynamics_learner.priors import RigidBodyPrior, ZeroPrior
 import numpy as np
@@ -448,16 +448,7 @@ def build_closed_loop(config: Config, recorder: Any = None) -> ClosedLoop:
         reference_period=1.0 / ctrl_p['reference_rate_hz'], a_priori_model=ctrl_apriori)
 
     prior = learner_prior(config)
-    learner = build_learner(learn_p, prior, seed=learn_p['model_seed'])
-    if learn_p['model_path']:
-        from inverse_dynamics_learner.model_io import load_learner
-
-        learner = load_learner(learn_p['model_path'], prior=prior)
-    learner_component = LearnerComponent(
-        learner, names, update_rate_hz=learn_p['update_rate_hz'],
-        acceleration_half_window=learn_p['acceleration_half_window'],
-        diagnostics_rate_hz=learn_p['diagnostics_rate_hz'],
-        learning_enabled=learn_p['learning_enabled'], report_timing=False)
+    learner_component = build_learner_component(learn_p, prior, report_timing=False)
     runner = Runner([plant, controller, learner_component],
                     step_ns=int(round(dt * 1e9)), recorder=recorder)
     return ClosedLoop(runner, plant, controller, learner_component, trajectory, names)
