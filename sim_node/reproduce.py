@@ -802,7 +802,8 @@ def reproduce(out: str | os.PathLike[str], quick: bool = False,
     md = ''
     if target_report is not None:
         md += targets.targets_markdown(target_report) + '\n'
-    md += tables_markdown(tables, ratios, timing, quick, seeds)
+    if tables or timing or target_report is None:
+        md += tables_markdown(tables, ratios, timing, quick, seeds)
     (outp / 'tables.md').write_text(md)
     write_csv(outp / 'tables.csv', tables)
     report = {
