@@ -35,8 +35,9 @@ with ``ros2 bag record`` on any robot (joints are mapped by name, in any order; 
 chooses and orders a subset), and drives a :class:`LearnerComponent` in log order exactly as the
 runner does: per 1 ms step the runner delivers ``/joint_states(t)``, then ``/reference(t)``,
 then runs the learner tick at ``t``; so before a message with log time ``m`` is delivered every
-pending tick ``T < m`` runs (ticks at the multiples of the learner period), and after the last
-message the remaining ticks ``T <= last`` run. Replaying the runner's own ``run.mcap`` with its
+pending tick ``T < m`` runs (ticks at the multiples of the learner period, from the first one
+at or after the first message, a ``/reference`` included), and after the last message the
+remaining ticks ``T <= last`` run. Replaying the runner's own ``run.mcap`` with its
 embedded config therefore gives the runner's learner bit for bit (same samples, same model,
 same ``/feedforward``).
 
@@ -366,15 +367,11 @@ def replay(path: str | PathLike[str], config: params.Config | None = None,
 
     next_tick: int | None = None
     start = last = 0
-    for rec in read_messages(path, [topic, REFERENCE], stats=stats):
+    early: list[Any] = []  # /reference records before the first joint state (names unknown)
+
+    def handle(rec: Any) -> None:
+        nonlocal next_tick, start, last
         m = rec.log_time_ns
-        if rec.topic == topic and rec.typename != JOINT_STATE_TYPE:
-            raise ValueError(f'{topic} carries {rec.typename}, not {JOINT_STATE_TYPE}; choose '
-                             f'a JointState topic with --topic')
-        if not state:
-            if rec.topic != topic:
-                continue  # nothing to answer a reference with before the first joint state
-            setup(rec.msg)
         lc = state['lc']
         if next_tick is None:
             start = m
@@ -389,6 +386,20 @@ def replay(path: str | PathLike[str], config: params.Config | None = None,
             lc.receive(REFERENCE, rec.msg)
         counts[rec.topic] += 1
         last = m
+
+    for rec in read_messages(path, [topic, REFERENCE], stats=stats):
+        if rec.topic == topic and rec.typename != JOINT_STATE_TYPE:
+            raise ValueError(f'{topic} carries {rec.typename}, not {JOINT_STATE_TYPE}; choose '
+                             f'a JointState topic with --topic')
+        if not state:
+            if rec.topic != topic:
+                early.append(rec)  # answered once the joint names are known
+                continue
+            setup(rec.msg)
+            for old in early:
+                handle(old)
+            early.clear()
+        handle(rec)
     if next_tick is None or counts[topic] == 0:
         raise _not_found(path, topic, stats)
     lc = state['lc']
