@@ -41,7 +41,7 @@ import sys
 
 import numpy as np
 import pytest
-from sim_node.cli import main
+from sim_node.cli import load_run_config, main
 from sim_node.replay import error_report, nmse, replay
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -70,9 +70,14 @@ def arm3_log(tmp_path_factory):
 def arm3_replays(arm3_log):
     """Replays of the arm log: no prior, the wrong-mass URDF, the exact URDF."""
     path, _sim = arm3_log
-    return {'none': replay(path, topic=ARM_TOPIC, prior='none', joints=ARM_NAMES),
-            'apriori': replay(path, topic=ARM_TOPIC, urdf=robot_logs.ARM3_APRIORI),
-            'exact': replay(path, topic=ARM_TOPIC, urdf=robot_logs.ARM3, holdout_fraction=0)}
+    # This arm moves at up to ~4 rad/s with exact sensing: a 10 ms sample window (the default
+    # 80 ms suits the Puma's slow asterisk under encoder quantisation; over 80 ms this arm's
+    # M(q) changes enough to bias the label by ~1 N·m, see docs/replay.md).
+    cfg = load_run_config(None, ['learner.sample_window=0.01'])
+    return {'none': replay(path, cfg, topic=ARM_TOPIC, prior='none', joints=ARM_NAMES),
+            'apriori': replay(path, cfg, topic=ARM_TOPIC, urdf=robot_logs.ARM3_APRIORI),
+            'exact': replay(path, cfg, topic=ARM_TOPIC, urdf=robot_logs.ARM3,
+                            holdout_fraction=0)}
 
 
 @pytest.fixture(scope='module')
