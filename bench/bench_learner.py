@@ -36,7 +36,9 @@ state) and one optimiser segment ``tick()`` (round-robin: one joint's NCG segmen
 evaluation, including the rebuild when a run finishes), and the sum observe + predict + tick.
 Data: a 6-joint sum-of-sines trajectory of Pinocchio's sample manipulator with its full RNEA model
 as prior and a perturbed-model residual (friction-like terms) as the thing to learn.  Cost must be
-flat in samples processed.  Run: ``python bench/bench_learner.py [--quick] [--inputs random]``.
+flat in samples processed.  ``--paths compiled numpy`` runs the numba kernels and the numpy
+reference path in the same run and prints the ratio of their obs+pred+tick medians.  Run:
+``python bench/bench_learner.py [--quick] [--inputs random] [--samples 1000 1000000]``.
 """
 
 from __future__ import annotations
@@ -96,6 +98,9 @@ def run(max_basis: int, checkpoints: list[int], reps: int, kind: str,
     q, qd, qdd, tau = make_stream(n_total, kind)
     learner = SogpLearner(6, prior, max_basis=max_basis, length_scale=2.0, amplitude=1.0,
                           **(options or {}))
+    learner.observe(q[0], qd[0], qdd[0], tau[0])  # first calls outside the timing
+    learner.predict(q[0], qd[0], qdd[0])
+    learner.reset()
     learner.fit_initial_hyperparameters(q[:2000:4], qd[:2000:4], qdd[:2000:4], tau[:2000:4],
                                         max_points=300)
     rows = []
@@ -130,31 +135,47 @@ def main() -> None:
                     help='0 with --swap-threshold 0 = the earlier immediate rebuild')
     ap.add_argument('--rebuild-updates', type=int, default=20, help='rebuild updates per tick')
     ap.add_argument('--swap-threshold', type=float, default=0.1)
+    ap.add_argument('--samples', type=int, nargs='*', default=None,
+                    help='checkpoints (samples processed); default 1e3 1e4 1e5 (--quick: 1e3 1e4)')
+    ap.add_argument('--paths', nargs='*', choices=('compiled', 'numpy'), default=['compiled'],
+                    help='SOGP implementations to time in this run (ratio printed for both)')
     args = ap.parse_args()
     options = {'replay_size': args.replay_size, 'rebuild_updates_per_tick': args.rebuild_updates,
                'swap_threshold': args.swap_threshold}
     checkpoints = [1_000, 10_000] if args.quick else [1_000, 10_000, 100_000]
+    if args.samples:
+        checkpoints = sorted(args.samples)
     reps = 300 if args.quick else 1000
     threads = os.environ['OPENBLAS_NUM_THREADS']
     print(f'SogpLearner, 6 joints, 18 inputs, ARD kernel, inputs={args.inputs}, '
           f'OPENBLAS_NUM_THREADS={threads}; times in µs '
           f'(median / p99 over {reps} calls); {options}')
+    print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
     cols = ('observe', 'predict mean', 'predict m+std', 'tick (1 seg)', 'obs+pred+tick')
-    hdr = (f"{'M':>4} {'samples':>8} {'BVs':>9} | " + ' | '.join(f'{c:>13}' for c in cols)
-           + f" | {'tick max':>8}")
+    hdr = (f"{'path':>8} {'M':>4} {'samples':>8} {'BVs':>9} | "
+           + ' | '.join(f'{c:>13}' for c in cols) + f" | {'tick max':>8} | {'o+p+t max':>9}")
     print(hdr)
     print('-' * len(hdr))
+    medians: dict[tuple[str, int, int], float] = {}
     for mb in args.max_basis:
-        rows = run(mb, checkpoints, reps, args.inputs, options)
-        for m, cp, t_obs, t_mean, t_pred, t_tick, learner in rows:
-            total = t_obs + t_pred + t_tick
-            sizes = learner.gp.basis_size
-            cells = [
-                f'{np.median(t):6.0f} /{np.percentile(t, 99):6.0f}'
-                for t in (t_obs, t_mean, t_pred, t_tick, total)
-            ]
-            print(f'{m:>4} {cp:>8} {sizes.min():>4}-{sizes.max():<4} | ' + ' | '.join(cells)
-                  + f' | {t_tick.max():8.0f}')
+        for path in args.paths:
+            opts = {**options, 'compiled': path == 'compiled'}
+            rows = run(mb, checkpoints, reps, args.inputs, opts)
+            for m, cp, t_obs, t_mean, t_pred, t_tick, learner in rows:
+                total = t_obs + t_pred + t_tick
+                medians[path, m, cp] = float(np.median(total))
+                sizes = learner.gp.basis_size
+                cells = [
+                    f'{np.median(t):6.0f} /{np.percentile(t, 99):6.0f}'
+                    for t in (t_obs, t_mean, t_pred, t_tick, total)
+                ]
+                print(f'{path:>8} {m:>4} {cp:>8} {sizes.min():>4}-{sizes.max():<4} | '
+                      + ' | '.join(cells) + f' | {t_tick.max():8.0f} | {total.max():9.0f}')
+    for (path, m, cp), med in medians.items():
+        if path == 'compiled' and ('numpy', m, cp) in medians:
+            print(f'M={m} samples={cp}: obs+pred+tick median numpy / compiled = '
+                  f"{medians['numpy', m, cp] / med:.1f}x")
+    print(f'load average at end: {os.getloadavg()[0]:.1f}')
 
 
 if __name__ == '__main__':

@@ -90,6 +90,8 @@ learner:
       swap_threshold: 0.1  # [log units] install new hyperparameters only if one differs from the model's by more than this in log space
       friction_features: 0.1  # [rad/s] velocity scale v of the GP inputs tanh(qd/v) added for Coulomb friction (0 = off)
       min_noise_ratio: 0.001  # noise floor of the hyperparameter optimiser relative to the kernel amplitude (σ_n² >= ratio·θ1; 0 = none)
+      compiled: true  # run the SOGP updates in compiled numba kernels when numba is importable (false = numpy reference path)
+      blas_threads: 1  # [threads] limit the process's BLAS/OpenMP thread pools to this many threads (0 = leave them unchanged)
     lwpr:
       init_d: 25.0  # initial distance metric D = init_d·I
       init_alpha: 50.0  # initial metric learning rate

@@ -45,6 +45,12 @@ def joint_inputs(q: Any, qd: Any, qdd: Any, n_joints: int) -> tuple[np.ndarray, 
     argument for a non-numeric value, a wrong shape, NaN/Inf, or shapes that differ.
     """
     n = n_joints
+    if (type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray
+            and q.shape == qd.shape == qdd.shape == (n,)
+            and q.dtype == qd.dtype == qdd.dtype == np.float64):  # fast path: one state
+        X = np.concatenate((q, qd, qdd))
+        if np.isfinite(X).all():
+            return X[None, :], True
     arrs = []
     for name, value in (('q', q), ('qd', qd), ('qdd', qdd)):
         try:

@@ -78,6 +78,7 @@ from .kernels import Kernel, make_kernel
 from .priors import ZeroPrior
 from .scaling import InputScaling
 from .sogp import SparseOnlineGPBank
+from .threads import limit_blas_threads
 
 
 class _Build:
@@ -164,6 +165,12 @@ class SogpLearner:
         keep the model (a rebuild of a sparse model with a full basis is path dependent and
         re-rolls its basis; the optimiser continues from its new point and the difference is
         installed once it exceeds the threshold).
+    compiled:
+        SOGP updates and single-state predictions in numba kernels (True), the numpy reference
+        (False) or numba when importable (None, default); see ``SparseOnlineGPBank``.
+    blas_threads:
+        limit the process's BLAS/OpenMP thread pools to this many threads at construction
+        (default 1; 0 or None = leave them; ``threads.limit_blas_threads``).
 
     """
 
@@ -189,7 +196,10 @@ class SogpLearner:
         replay_size: int = 3000,
         rebuild_updates_per_tick: int = 20,
         swap_threshold: float = 0.1,
+        compiled: bool | None = None,
+        blas_threads: int | None = 1,
     ) -> None:
+        limit_blas_threads(blas_threads)
         if isinstance(n_joints, bool) or int(n_joints) != n_joints or n_joints < 1:
             raise ValueError(f'n_joints must be an integer >= 1, got {n_joints!r}')
         n = int(n_joints)
@@ -248,7 +258,7 @@ class SogpLearner:
         self.scaling = scaling if scaling is not None else InputScaling.identity(d)
         self._scaling_given = scaling is not None
         self.gp = SparseOnlineGPBank(
-            kernels, noise_arr, dg, max_basis, tolerance, duplicate_tolerance
+            kernels, noise_arr, dg, max_basis, tolerance, duplicate_tolerance, compiled=compiled
         )
         self._adapters = [self._make_adapter(j, kernels[j], noise_arr[j]) for j in range(n)]
         self._win_z = np.zeros((self.window, dg))
@@ -417,7 +427,7 @@ class SogpLearner:
         for j, (k, nz) in self._queued.items():
             kernels[j], noise[j] = k, nz
         shadow = SparseOnlineGPBank(kernels, noise, gp.n_inputs, gp.max_basis, gp.tolerance,
-                                    gp.duplicate_tolerance)
+                                    gp.duplicate_tolerance, compiled=gp.compiled)
         oldest = self._oldest_replay_id()
         joints = sorted(self._queued)
         prefixes = []
@@ -440,20 +450,29 @@ class SogpLearner:
             self._build = self._new_build()
         b = self._build
         budget = self.rebuild_updates_per_tick
-        while budget > 0 and b.prefix_pos < len(b.prefixes):
-            j, x, y, sid = b.prefixes[b.prefix_pos]
-            b.shadow.update_output(j, x, y, sid)
-            b.prefix_pos += 1
-            budget -= 1
+        while budget > 0 and b.prefix_pos < len(b.prefixes):  # one batched call per joint
+            j = b.prefixes[b.prefix_pos][0]
+            end = b.prefix_pos
+            while end < len(b.prefixes) and end - b.prefix_pos < budget and (
+                    b.prefixes[end][0] == j):
+                end += 1
+            chunk = b.prefixes[b.prefix_pos:end]
+            Y = np.zeros((len(chunk), self.n_joints))
+            Y[:, j] = [p[2] for p in chunk]
+            b.shadow.update_batch(np.array([p[1] for p in chunk]), Y,
+                                  np.array([p[3] for p in chunk]), outputs=[j])
+            budget -= end - b.prefix_pos
+            b.prefix_pos = end
         # samples overwritten before they were fed are skipped (a buffer too small for the
         # arrival rate and budget); the newest replay_size samples are always there
         b.next_id = max(b.next_id, self._oldest_replay_id())
         newest = self.gp.n_observed
-        while budget > 0 and b.next_id < newest:
-            i = b.next_id % self.replay_size
-            b.shadow.update_all(self._rb_z[i], self._rb_r[i], b.next_id)
-            b.next_id += 1
-            budget -= 1
+        count = min(budget, newest - b.next_id)
+        if count > 0:  # only the joints being built: the shadow's other outputs are not used
+            ids = np.arange(b.next_id, b.next_id + count, dtype=np.int64)
+            rows = ids % self.replay_size
+            b.shadow.update_batch(self._rb_z[rows], self._rb_r[rows], ids, outputs=b.joints)
+            b.next_id += count
         if b.prefix_pos == len(b.prefixes) and b.next_id >= newest:
             for j in b.joints:
                 self.gp.install_output(j, b.shadow, j)
@@ -679,7 +698,7 @@ class SogpLearner:
         ]
         gp = SparseOnlineGPBank(
             kernels, self.gp.noise, dg, self.gp.max_basis, self.gp.tolerance,
-            self.gp.duplicate_tolerance,
+            self.gp.duplicate_tolerance, compiled=self.gp.compiled,
         )
         gp_arrays = {k[3:]: v for k, v in arrays.items() if k.startswith('gp_')}
         gp.load_state_arrays(gp_arrays)

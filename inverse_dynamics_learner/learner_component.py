@@ -68,6 +68,8 @@ JOINT_STATES = '/joint_states'
 REFERENCE = '/reference'
 FEEDFORWARD = '/feedforward'
 DIAGNOSTICS = '/learner/diagnostics'
+#: number of recent ticks over which the diagnostics' p50/p99 update times are taken
+TIMING_WINDOW = 1000
 
 
 class LearnerComponent:
@@ -150,6 +152,8 @@ class LearnerComponent:
         self._next_diagnostics_ns = 0
         self._last_std = np.full(self.n_joints, np.nan)
         self._update_seconds = 0.0
+        self._tick_us = np.zeros(TIMING_WINDOW)  # wall time of the last ticks (ring), µs
+        self._max_tick_us = 0.0
 
     # ------------------------------------------------------------------ inputs
     def receive(self, topic: str, msg: Any) -> None:
@@ -235,7 +239,10 @@ class LearnerComponent:
                 ref.velocities, ref.accelerations, efforts=tau)))
             self.feedforward_published += 1
             self._pending_reference = None
-        self._update_seconds += time.perf_counter() - started
+        elapsed = time.perf_counter() - started
+        self._update_seconds += elapsed
+        self._tick_us[(self.ticks - 1) % TIMING_WINDOW] = 1e6 * elapsed
+        self._max_tick_us = max(self._max_tick_us, 1e6 * elapsed)
         if now_ns >= self._next_diagnostics_ns:
             out.append((DIAGNOSTICS, self.diagnostics_message(now_ns)))
             self._next_diagnostics_ns = now_ns + self.diagnostics_period_ns
@@ -249,6 +256,12 @@ class LearnerComponent:
         values['ticks'] = self.ticks
         if self.report_timing:
             values['mean_update_time_us'] = 1e6 * self._update_seconds / max(self.ticks, 1)
+            recent = self._tick_us[:min(self.ticks, TIMING_WINDOW)]
+            if recent.size:
+                p50, p99 = np.percentile(recent, [50, 99])
+                values['update_time_p50_us'] = float(p50)
+                values['update_time_p99_us'] = float(p99)
+            values['update_time_max_us'] = float(self._max_tick_us)
         for j, name in enumerate(self.joint_names):
             values[f'predictive_std/{name}'] = float(self._last_std[j])
         for key, count in sorted(getattr(self.estimator, 'skipped', {}).items()):

@@ -128,6 +128,12 @@ LEARNER_SCHEMA = ParamSchema(
         ParamSpec('sogp.min_noise_ratio', float, 1e-3, '',
                   'noise floor of the hyperparameter optimiser relative to the kernel amplitude '
                   '(σ_n² >= ratio·θ1; 0 = none)', '>=0'),
+        ParamSpec('sogp.compiled', bool, True, '',
+                  'run the SOGP updates in compiled numba kernels when numba is importable '
+                  '(false = numpy reference path)'),
+        ParamSpec('sogp.blas_threads', int, 1, 'threads',
+                  "limit the process's BLAS/OpenMP thread pools to this many threads "
+                  '(0 = leave them unchanged)', '[0, 1024]'),
         ParamSpec('lwpr.init_d', float, 25.0, '', 'initial distance metric D = init_d·I', '>0'),
         ParamSpec('lwpr.init_alpha', float, 50.0, '', 'initial metric learning rate', '>0'),
         ParamSpec('lwpr.w_gen', float, 0.1, '', 'activation below which a field is created',
@@ -181,6 +187,8 @@ def build_learner(
             replay_size=params['sogp.replay_size'],
             rebuild_updates_per_tick=params['sogp.rebuild_updates_per_tick'],
             swap_threshold=params['sogp.swap_threshold'],
+            compiled=None if params['sogp.compiled'] else False,
+            blas_threads=params['sogp.blas_threads'],
         )
     if kind == 'lwpr':
         from inverse_dynamics_learner.lwpr import LwprLearner

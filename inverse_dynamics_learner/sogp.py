@@ -70,6 +70,8 @@ from typing import Any
 
 import numpy as np
 
+from . import sogp_kernels
+
 _LOG = logging.getLogger(__name__)
 
 #: relative floor of the predictive variance (fraction of k(x, x)), as libsogp's 1e-12 clamp.
@@ -148,6 +150,12 @@ class SparseOnlineGPBank:
         recomputed as K_BV⁻¹, C projected onto its valid set; ``_repair_one``) or, if K_BV is not
         positive definite, rebuilt from its stored BVs (logged warning).  Cheap checks on every
         update (negative predictive variance or novelty) do the same.
+    compiled:
+        True: the per-sample update, deletion and single-input prediction run in the numba
+        kernels of ``sogp_kernels`` (ValueError if numba is not importable); False: the numpy
+        reference implementation below; None (default): compiled when numba is importable.  The
+        two agree to rounding (≈ 1e-13 relative); the kernels are compiled (or loaded from
+        numba's cache) here, so no JIT happens in a control loop.
 
     """
 
@@ -160,7 +168,12 @@ class SparseOnlineGPBank:
         tolerance: float = 1e-3,
         duplicate_tolerance: float = 1e-6,
         check_every: int = 1000,
+        compiled: bool | None = None,
     ) -> None:
+        if compiled is not None and not isinstance(compiled, bool | np.bool_):
+            raise ValueError(f'compiled must be True, False or None, got {compiled!r}')
+        if compiled and not sogp_kernels.AVAILABLE:
+            raise ValueError('compiled=True needs numba, which is not importable here')
         if int(n_inputs) != n_inputs or n_inputs < 1:
             raise ValueError(f'n_inputs must be an integer >= 1, got {n_inputs!r}')
         if int(max_basis) != max_basis or max_basis < 1:
@@ -203,6 +216,17 @@ class SparseOnlineGPBank:
         self._ar = np.arange(n)
         self._check_period = max(1, self.check_every // n)
         self._next_check = 0
+        self.compiled = bool(sogp_kernels.AVAILABLE if compiled is None else compiled)
+        self._k = np.zeros((n, m1))  # scratch of the compiled kernels
+        self._ck = np.zeros((n, m1))
+        self._qk = np.zeros((n, m1))
+        self._stats = np.zeros((n, 3))
+        self._col = np.zeros((2, m1))
+        self._pm = np.zeros(n)
+        self._pv = np.zeros(n)
+        self._all = np.arange(n, dtype=np.int64)
+        if self.compiled:
+            sogp_kernels.warm_up()
         #: called as ``on_failure(output)`` after an output lost definiteness, could not be
         #: repaired and was rebuilt from its stored BVs (the learner then schedules a rebuild
         #: on its replay buffer)
@@ -273,6 +297,11 @@ class SparseOnlineGPBank:
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """``predict`` for X (N, d) float64 without validation; returns (N, n) arrays."""
         N = X.shape[0]
+        if N == 1 and self.compiled:
+            sogp_kernels.predict_one(self._alpha, self._C, self._bv, self._amp, self._w,
+                                     self._noise, X[0], return_var, include_noise, self._k,
+                                     self._pm, self._pv)
+            return self._pm[None, :].copy(), (self._pv[None, :].copy() if return_var else None)
         if N == 1:
             k = self._kvec(slice(None), X)  # (n, m1)
             mean = np.einsum('nm,nm->n', k, self._alpha)[None, :]
@@ -309,6 +338,10 @@ class SparseOnlineGPBank:
 
     def predict_mean_unchecked(self, x: np.ndarray) -> np.ndarray:
         """Posterior mean (n,) at one input x (d,) float64, no validation (hot path)."""
+        if self.compiled:
+            sogp_kernels.predict_one(self._alpha, self._C, self._bv, self._amp, self._w,
+                                     self._noise, x, False, False, self._k, self._pm, self._pv)
+            return self._pm.copy()
         diff = self._bv - x
         diff *= diff
         r2 = np.matmul(diff, self._w[:, :, None])[:, :, 0]
@@ -528,6 +561,48 @@ class SparseOnlineGPBank:
         """Do ``update_output`` for every output at once: x (d,), y (n,) float64, finite."""
         self._update(slice(None), x[None, :], y, int(sample_id))
 
+    def update_batch(
+        self,
+        X: np.ndarray,
+        Y: np.ndarray,
+        ids: np.ndarray,
+        outputs: Sequence[int] | np.ndarray | None = None,
+    ) -> None:
+        """
+        ``update_output``/``update_all`` for the samples X (N, d), Y (N, n), ids (N,) in order.
+
+        ``outputs`` (distinct ints, None = all) are the outputs that must be updated; only their
+        columns of Y are used.  The compiled path updates exactly those; the numpy path updates
+        a single listed output alone and otherwise all outputs with all columns of Y (one
+        vectorised update, as ``update_all``), which gives the listed outputs the same result.
+        One compiled call for all N samples; no validation.
+        """
+        X = np.ascontiguousarray(X, dtype=float)
+        ids = np.ascontiguousarray(ids, dtype=np.int64)
+        Y = np.asarray(Y, dtype=float).reshape(X.shape[0], self.n_outputs)
+        outs = self._all if outputs is None else np.asarray(outputs, dtype=np.int64).reshape(-1)
+        if not self.compiled:
+            for t in range(X.shape[0]):
+                if outs.size == 1:
+                    j = int(outs[0])
+                    self._update(slice(j, j + 1), X[t:t + 1], Y[t, j:j + 1].copy(), int(ids[t]))
+                else:
+                    self._update(slice(None), X[t:t + 1], Y[t].copy(), int(ids[t]))
+            return
+        Ys = np.ascontiguousarray(Y[:, outs])
+        t = 0
+        while t < X.shape[0]:
+            t += sogp_kernels.update_many(
+                self._alpha, self._C, self._Q, self._bv, self._target, self._active, self._stamp,
+                self._size, self._amp, self._w, self._noise, X[t:], Ys[t:], ids[t:], outs,
+                self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
+                self._k, self._ck, self._qk, self._stats, self._col)
+            if t < X.shape[0]:  # sample t needs a repair first: the Python path handles it
+                for jj, j in enumerate(outs):
+                    self._update(slice(j, j + 1), X[t:t + 1], Ys[t, jj:jj + 1].copy(),
+                                 int(ids[t]))
+                t += 1
+
     def install_output(
         self, output: int, source: SparseOnlineGPBank, source_output: int = 0
     ) -> None:
@@ -580,6 +655,27 @@ class SparseOnlineGPBank:
         self, sl: slice, x: np.ndarray, y: np.ndarray, stamp: int, retry: bool = True
     ) -> None:
         """One online update of the outputs in slice ``sl`` with x (1, d), y (n_sl,), id stamp."""
+        if self.compiled and x.shape[0] == 1:
+            j0 = 0 if sl.start is None else sl.start
+            j1 = self.n_outputs if sl.stop is None else sl.stop
+            outs = self._all[j0:j1]
+            st = sogp_kernels.update_one(
+                self._alpha, self._C, self._Q, self._bv, self._target, self._active, self._stamp,
+                self._size, self._amp, self._w, self._noise, x[0], y, stamp, outs,
+                self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
+                retry, self._k, self._ck, self._qk, self._stats, self._col)
+            if st:
+                stats = self._stats[j0:j1]
+                amp = self._amp[j0:j1]
+                bad = (stats[:, 1] < -_NEG_TOL * amp) | (stats[:, 2] < -_NEG_TOL * amp)
+                self._recover(sl, x, y, bad, stats[:, 1].copy(), stamp)
+            return
+        return self._update_numpy(sl, x, y, stamp, retry)
+
+    def _update_numpy(
+        self, sl: slice, x: np.ndarray, y: np.ndarray, stamp: int, retry: bool = True
+    ) -> None:
+        """Run the numpy reference implementation of ``_update`` (vectorised over the outputs)."""
         amp = self._amp[sl]
         alpha, C, Q, active = self._alpha[sl], self._C[sl], self._Q[sl], self._active[sl]
         k = self._kvec(sl, x)
@@ -766,10 +862,12 @@ class SparseOnlineGP(SparseOnlineGPBank):
         tolerance: float = 1e-3,
         duplicate_tolerance: float = 1e-6,
         check_every: int = 1000,
+        compiled: bool | None = None,
     ) -> None:
         _check_positive('noise', noise)
         super().__init__(
-            [kernel], [noise], n_inputs, max_basis, tolerance, duplicate_tolerance, check_every
+            [kernel], [noise], n_inputs, max_basis, tolerance, duplicate_tolerance, check_every,
+            compiled,
         )
 
     @property

@@ -1,0 +1,351 @@
+# Copyright 2026 Inverse dynamics learner maintainers
+#
+# Redistribution and use in source and binary forms, with or without
+# modification, are permitted provided that the following conditions are met:
+#
+#    * Redistributions of source code must retain the above copyright
+#      notice, this list of conditions and the following disclaimer.
+#
+#    * Redistributions in binary form must reproduce the above copyright
+#      notice, this list of conditions and the following disclaimer in the
+#      documentation and/or other materials provided with the distribution.
+#
+#    * Neither the name of the Inverse dynamics learner maintainers nor the names of its
+#      contributors may be used to endorse or promote products derived from
+#      this software without specific prior written permission.
+#
+# THIS SOFTWARE IS PROVIDED BY THE COPYRIGHT HOLDERS AND CONTRIBUTORS "AS IS"
+# AND ANY EXPRESS OR IMPLIED WARRANTIES, INCLUDING, BUT NOT LIMITED TO, THE
+# IMPLIED WARRANTIES OF MERCHANTABILITY AND FITNESS FOR A PARTICULAR PURPOSE
+# ARE DISCLAIMED. IN NO EVENT SHALL THE COPYRIGHT HOLDER OR CONTRIBUTORS BE
+# LIABLE FOR ANY DIRECT, INDIRECT, INCIDENTAL, SPECIAL, EXEMPLARY, OR
+# CONSEQUENTIAL DAMAGES (INCLUDING, BUT NOT LIMITED TO, PROCUREMENT OF
+# SUBSTITUTE GOODS OR SERVICES; LOSS OF USE, DATA, OR PROFITS; OR BUSINESS
+# INTERRUPTION) HOWEVER CAUSED AND ON ANY THEORY OF LIABILITY, WHETHER IN
+# CONTRACT, STRICT LIABILITY, OR TORT (INCLUDING NEGLIGENCE OR OTHERWISE)
+# ARISING IN ANY WAY OUT OF THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE
+# POSSIBILITY OF SUCH DAMAGE.
+
+
+"""
+Compiled (numba) kernels of ``SparseOnlineGPBank``: the per-sample update, deletion and prediction.
+
+The numpy implementation in ``sogp.py`` is vectorised over the outputs but each 6-output update
+is ~40 numpy calls on arrays of a few hundred elements, so it costs Python/numpy call overhead
+(≈ 100 µs at max_basis 35) for a few 10⁴ flops.  These kernels do the same arithmetic in plain
+loops, one output at a time, in the same order of operations as the numpy code where that is
+cheap (the results agree to rounding, ≈ 1e-13 relative; tested in ``test/test_sogp_kernels.py``).
+
+State layout (the bank's arrays, all C-contiguous): α (n, m1), C (n, m1, m1), Q (n, m1, m1),
+BVs (n, m1, d), targets (n, m1), active (n, m1) bool, stamps (n, m1) int64, sizes (n,) int64,
+amplitudes θ1 (n,), ARD weights θ2 (n, d), noise variances σ_n² (n,).  The outputs listed in
+``outs`` (int64) are updated.  Scratch: k, ck, qk (n, m1), stats (n, 3) = (mean, σ², γ) of the
+last update, col (2, m1).
+
+numba is optional at runtime: ``AVAILABLE`` is False when it cannot be imported (one log line) and
+the bank then uses its numpy path.  Functions are compiled with ``cache=True`` (falling back to
+no cache when the install tree and the user cache dir are not writable) and warmed up once per
+process by ``warm_up()`` (the bank calls it at construction), so no JIT lands in a control loop.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import numpy as np
+
+_LOG = logging.getLogger(__name__)
+
+try:  # numba is a declared dependency, but the package must work without it
+    import numba
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    numba = None
+    _LOG.info('numba not importable: SOGP uses its numpy reference path (slower)')
+
+AVAILABLE = numba is not None
+#: LLVM fast-math flags: reassociation (vectorised dot products) and FMA contraction only; no
+#: 'nnan'/'ninf' (the deletion score may overflow to inf) and no approximate reciprocals
+_FAST = {'reassoc', 'contract', 'nsz'}
+
+
+def _jit(fn: Any) -> Any:
+    """Compile with numba.njit, cached on disk where possible (else silently uncached)."""
+    if numba is None:
+        return fn
+    try:
+        return numba.njit(cache=True, nogil=True, fastmath=_FAST)(fn)
+    except Exception:  # noqa: BLE001 - no writable cache locator: compile per process
+        return numba.njit(cache=False, nogil=True, fastmath=_FAST)(fn)
+
+
+def _delete_one(alpha, C, Q, bv, target, active, size, col, j, loc):  # noqa: ANN001
+    """Csató's exact deletion of BV slot ``loc`` of output j (``SparseOnlineGPBank._delete``)."""
+    m1 = alpha.shape[1]
+    qs = col[0]
+    cs = col[1]
+    for i in range(m1):
+        qs[i] = Q[j, i, loc]
+        cs[i] = C[j, i, loc]
+    qstar = qs[loc]
+    cstar = cs[loc]
+    astar = alpha[j, loc]
+    qs[loc] = 0.0
+    cs[loc] = 0.0
+    iq = 1.0 / qstar
+    fa = astar * iq
+    for i in range(m1):
+        alpha[j, i] -= fa * qs[i]
+    fc = cstar * iq * iq
+    for i in range(m1):
+        qi = qs[i]
+        ci = cs[i]
+        if qi == 0.0 and ci == 0.0:
+            continue  # free slot or loc: every term below is ±0
+        for m in range(m1):
+            qc = (qi * cs[m] + qs[m] * ci) * iq
+            C[j, i, m] -= qc
+            qq = qi * qs[m]
+            Q[j, i, m] -= qq * iq
+            C[j, i, m] += qq * fc
+    for i in range(m1):
+        Q[j, loc, i] = 0.0
+        Q[j, i, loc] = 0.0
+        C[j, loc, i] = 0.0
+        C[j, i, loc] = 0.0
+    alpha[j, loc] = 0.0
+    bv[j, loc, :] = 0.0
+    target[j, loc] = 0.0
+    active[j, loc] = False
+    size[j] -= 1
+
+
+def _kvec(bv, w, amp, x, j, k):  # noqa: ANN001
+    """k[j, i] = θ1·exp(−Σ_t θ2_t (bv_it − x_t)²) for all slots i."""
+    m1 = bv.shape[1]
+    d = bv.shape[2]
+    for i in range(m1):
+        r2 = 0.0
+        for t in range(d):
+            df = bv[j, i, t] - x[t]
+            r2 += df * df * w[j, t]
+        k[j, i] = math.exp(-r2) * amp[j]
+
+
+def _update_one(alpha, C, Q, bv, target, active, stamp, size, amp, w, noise, x, y, sid,  # noqa
+                outs, tolerance, max_basis, dup_tol, var_floor, neg_tol, check,
+                k, ck, qk, stats, col):
+    """
+    One online update of outputs outs (n_sel,) int64 with x (d,), y (n_sel,), sample id sid.
+
+    Returns 0 when done, 1 (nothing changed) when ``check`` and some output's predictive
+    variance or novelty is below −neg_tol·θ1 (the caller then repairs; stats hold σ² per output).
+    """
+    m1 = alpha.shape[1]
+    bad = False
+    for jj in range(outs.shape[0]):
+        j = outs[jj]
+        _kvec(bv, w, amp, x, j, k)
+        mean = 0.0
+        kck = 0.0
+        kqk = 0.0
+        for i in range(m1):
+            ac = 0.0
+            aq = 0.0
+            for m in range(m1):
+                km = k[j, m]
+                ac += C[j, i, m] * km
+                aq += Q[j, i, m] * km
+            ck[j, i] = ac
+            qk[j, i] = aq
+        for i in range(m1):
+            mean += k[j, i] * alpha[j, i]
+            kck += k[j, i] * ck[j, i]
+            kqk += k[j, i] * qk[j, i]
+        a = amp[j]
+        s2 = a + kck
+        gamma = a - kqk
+        stats[j, 0] = mean
+        stats[j, 1] = s2
+        stats[j, 2] = gamma
+        if s2 < -neg_tol * a or gamma < -neg_tol * a:
+            bad = True
+    if check and bad:
+        return 1
+    for jj in range(outs.shape[0]):
+        j = outs[jj]
+        a = amp[j]
+        mean = stats[j, 0]
+        s2 = stats[j, 1]
+        gamma = stats[j, 2]
+        floor = var_floor * a
+        if s2 < floor:
+            s2 = floor
+        denom = noise[j] + s2
+        r = -1.0 / denom
+        q = (y[jj] - mean) / denom
+        full = gamma >= tolerance * a and gamma > floor
+        slot = 0
+        for i in range(m1):
+            if not active[j, i]:
+                slot = i
+                break
+        delete = False
+        loc = 0
+        if full and size[j] >= max_basis:
+            ig = 1.0 / gamma
+            best = np.inf
+            for i in range(m1):
+                if i == slot:
+                    sf = 1.0
+                    ef = -1.0
+                elif active[j, i]:
+                    sf = ck[j, i]
+                    ef = qk[j, i]
+                else:
+                    continue
+                an = alpha[j, i] + q * sf
+                den = (Q[j, i, i] + (ef * ef) * ig) + (C[j, i, i] + (sf * sf) * r)
+                if den < 1e-300:
+                    den = 1e-300
+                sc = an * an / den
+                if sc < best:
+                    best = sc
+                    loc = i
+            if loc == slot:
+                full = False  # adding then deleting the new point = the sparse update
+            else:
+                delete = True
+        s = ck[j]
+        if full:
+            s[slot] = 1.0
+        else:
+            for i in range(m1):
+                s[i] += qk[j, i]
+        for i in range(m1):
+            alpha[j, i] += q * s[i]
+        for i in range(m1):
+            si = s[i]
+            if si == 0.0:
+                continue
+            for m in range(m1):
+                C[j, i, m] += (si * s[m]) * r
+        if not full:
+            continue
+        e = qk[j]
+        e[slot] = -1.0
+        wg = 1.0 / gamma
+        for i in range(m1):
+            ei = e[i]
+            if ei == 0.0:
+                continue
+            for m in range(m1):
+                Q[j, i, m] += (ei * e[m]) * wg
+        bv[j, slot, :] = x
+        target[j, slot] = y[jj]
+        active[j, slot] = True
+        stamp[j, slot] = sid
+        size[j] += 1
+        if delete:
+            _delete_one(alpha, C, Q, bv, target, active, size, col, j, loc)
+        if dup_tol > 0.0:
+            thr = 1.0 / (dup_tol * a)
+            while size[j] > 1:
+                hit = -1
+                best = -np.inf
+                for i in range(m1):
+                    dq = Q[j, i, i]
+                    if active[j, i] and dq > thr and dq > best:
+                        best = dq
+                        hit = i
+                if hit < 0:
+                    break
+                _delete_one(alpha, C, Q, bv, target, active, size, col, j, hit)
+    return 0
+
+
+def _update_many(alpha, C, Q, bv, target, active, stamp, size, amp, w, noise, X, Y, ids,  # noqa
+                 outs, tolerance, max_basis, dup_tol, var_floor, neg_tol,
+                 k, ck, qk, stats, col):
+    """
+    Update outputs outs (n_sel,) with the samples X (N, d), Y (N, n_sel), ids (N,) in order.
+
+    Returns the number of samples done; fewer than N when sample N_done needs a repair first.
+    """
+    for t in range(X.shape[0]):
+        st = _update_one(alpha, C, Q, bv, target, active, stamp, size, amp, w, noise, X[t], Y[t],
+                         ids[t], outs, tolerance, max_basis, dup_tol, var_floor, neg_tol, True,
+                         k, ck, qk, stats, col)
+        if st != 0:
+            return t
+    return X.shape[0]
+
+
+def _predict_one(alpha, C, bv, amp, w, noise, x, with_var, include_noise, k, mean, var):  # noqa
+    """Mean (n,) and, if with_var, latent (or noisy) variance (n,) at one input x (d,)."""
+    n = alpha.shape[0]
+    m1 = alpha.shape[1]
+    for j in range(n):
+        _kvec(bv, w, amp, x, j, k)
+        mu = 0.0
+        for i in range(m1):
+            mu += k[j, i] * alpha[j, i]
+        mean[j] = mu
+        if not with_var:
+            continue
+        kck = 0.0
+        for i in range(m1):
+            ac = 0.0
+            for m in range(m1):
+                ac += C[j, i, m] * k[j, m]
+            kck += k[j, i] * ac
+        v = amp[j] + kck
+        if v < 0.0:
+            v = 0.0
+        if include_noise:
+            v += noise[j]
+        var[j] = v
+
+
+_delete_one = _jit(_delete_one)
+_kvec = _jit(_kvec)
+_update_one = _jit(_update_one)
+update_one = _update_one
+update_many = _jit(_update_many)
+predict_one = _jit(_predict_one)
+
+_WARM = False
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel once per process on a tiny problem."""
+    global _WARM
+    if _WARM or not AVAILABLE:
+        return
+    n, m1, d = 2, 3, 2
+    alpha = np.zeros((n, m1))
+    C = np.zeros((n, m1, m1))
+    Q = np.zeros((n, m1, m1))
+    bv = np.zeros((n, m1, d))
+    target = np.zeros((n, m1))
+    active = np.zeros((n, m1), dtype=bool)
+    stamp = np.zeros((n, m1), dtype=np.int64)
+    size = np.zeros(n, dtype=np.int64)
+    amp = np.ones(n)
+    w = np.ones((n, d))
+    noise = np.full(n, 0.1)
+    k, ck, qk = np.zeros((n, m1)), np.zeros((n, m1)), np.zeros((n, m1))
+    stats = np.zeros((n, 3))
+    col = np.zeros((2, m1))
+    X = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.01, 0.0]])
+    Y = np.ones((4, n))
+    ids = np.arange(4, dtype=np.int64)
+    outs = np.arange(n, dtype=np.int64)
+    update_many(alpha, C, Q, bv, target, active, stamp, size, amp, w, noise, X, Y, ids, outs,
+                1e-3, 2, 1e-6, 1e-12, 1e-6, k, ck, qk, stats, col)
+    update_one(alpha, C, Q, bv, target, active, stamp, size, amp, w, noise, X[0], Y[0], 9, outs,
+               1e-3, 2, 1e-6, 1e-12, 1e-6, False, k, ck, qk, stats, col)
+    mean, var = np.zeros(n), np.zeros(n)
+    predict_one(alpha, C, bv, amp, w, noise, X[0], True, False, k, mean, var)
+    _WARM = True
