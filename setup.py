@@ -49,6 +49,8 @@ setup(
         'ruamel.yaml>=0.17',
         'zstandard',
         'lz4',
+        'numba>=0.59',
+        'threadpoolctl>=3.1',
     ],
     extras_require={'test': ['pytest>=7', 'ruff>=0.4']},
     zip_safe=True,

@@ -83,6 +83,8 @@ MODULE_DEPENDENCIES = {
     'rosbags': (None, 'rosbags'),
     'zstandard': (None, 'zstandard'),
     'lz4': (None, 'lz4'),
+    'numba': ('python3-numba', 'numba'),
+    'threadpoolctl': (None, 'threadpoolctl'),
     'rclpy': ('rclpy', None),
     'launch': ('launch', None),
     'launch_ros': ('launch_ros', None),
