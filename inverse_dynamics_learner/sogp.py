@@ -299,7 +299,8 @@ class SparseOnlineGPBank:
         N = X.shape[0]
         if N == 1 and self.compiled:
             sogp_kernels.predict_one(self._alpha, self._C, self._bv, self._amp, self._w,
-                                     self._noise, X[0], return_var, include_noise, self._k,
+                                     self._noise, np.ascontiguousarray(X[0]), return_var,
+                                     include_noise, self._k,
                                      self._pm, self._pv)
             return self._pm[None, :].copy(), (self._pv[None, :].copy() if return_var else None)
         if N == 1:
@@ -340,7 +341,8 @@ class SparseOnlineGPBank:
         """Posterior mean (n,) at one input x (d,) float64, no validation (hot path)."""
         if self.compiled:
             sogp_kernels.predict_one(self._alpha, self._C, self._bv, self._amp, self._w,
-                                     self._noise, x, False, False, self._k, self._pm, self._pv)
+                                     self._noise, np.ascontiguousarray(x), False, False, self._k,
+                                     self._pm, self._pv)
             return self._pm.copy()
         diff = self._bv - x
         diff *= diff
@@ -661,7 +663,8 @@ class SparseOnlineGPBank:
             outs = self._all[j0:j1]
             st = sogp_kernels.update_one(
                 self._alpha, self._C, self._Q, self._bv, self._target, self._active, self._stamp,
-                self._size, self._amp, self._w, self._noise, x[0], y, stamp, outs,
+                self._size, self._amp, self._w, self._noise, np.ascontiguousarray(x[0]),
+                np.ascontiguousarray(y), stamp, outs,
                 self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
                 retry, self._k, self._ck, self._qk, self._stats, self._col)
             if st:

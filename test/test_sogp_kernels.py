@@ -246,3 +246,22 @@ def test_tick_time_percentiles_in_the_diagnostics(monkeypatch):
     quiet = lc.LearnerComponent(_TimedLearner(clock, durations), ['a', 'b'], report_timing=False)
     quiet.update(0)
     assert not any(k.startswith('update_time') for k in quiet.diagnostics())
+
+
+@needs_numba
+def test_no_compilation_after_construction():
+    """Warm-up at construction compiled every signature the bank uses (no JIT in a loop)."""
+    a, b = _banks(seed=8)
+    kernels = (sogp_kernels.update_one, sogp_kernels.update_many, sogp_kernels.predict_one)
+    before = [len(k.signatures) for k in kernels]
+    assert all(before)
+    X, Y = _stream(400, seed=9)
+    wide = np.hstack([X, X])  # strided views as a caller might pass them
+    for t in range(200):
+        b.observe(wide[t, ::2], Y[t])
+        b.predict(wide[t:t + 1, ::2])
+        b.predict_mean_unchecked(wide[t, ::2])
+    b.update_batch(X[200:300], Y[200:300], np.arange(200, 300), outputs=[1])
+    b.update_output(0, X[300], float(Y[300, 0]), 300)
+    b.rebuild(2, extra_X=X[301:340], extra_y=Y[301:340, 2])
+    assert [len(k.signatures) for k in kernels] == before
