@@ -62,7 +62,10 @@ COMPONENTS = ('PlantComponent', 'ControllerComponent', 'LearnerComponent')
 
 def run_once(learner: str, record: bool, duration: float) -> dict[str, float]:
     """One run; returns the real-time factor and µs per step of each part."""
-    config = load_run_config(None, [
+    extra = []
+    if learner == 'sogp-numpy':  # the SOGP on its numpy reference path
+        learner, extra = 'sogp', ['learner.sogp.compiled=false']
+    config = load_run_config(None, extra + [
         f'learner.learner={learner}', f"invdyn.record={'true' if record else 'false'}",
         'invdyn.plots=false', 'invdyn.progress=false', f'invdyn.duration={duration}',
     ])
@@ -88,7 +91,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=6.4, help='simulated s per run')
     ap.add_argument('--repeat', type=int, default=2, help='runs per configuration (best kept)')
-    ap.add_argument('--learners', default='none,sogp', help='comma-separated learners')
+    ap.add_argument('--learners', default='none,sogp',
+                    help='comma-separated learners; sogp-numpy = sogp on the numpy path')
+    ap.add_argument('--record', choices=('both', 'on', 'off'), default='both')
     args = ap.parse_args()
     load_config(None, SCHEMAS)  # warm imports before timing
     head = (f"{'learner':8} {'record':6} {'x wall':>7} {'x cpu':>7} {'plant':>7} {'ctrl':>7} "
@@ -97,7 +102,7 @@ def main() -> None:
     print(head)
     print('-' * len(head))
     for learner in args.learners.split(','):
-        for record in (False, True):
+        for record in {'both': (False, True), 'on': (True,), 'off': (False,)}[args.record]:
             rows = [run_once(learner, record, args.duration) for _ in range(args.repeat)]
             r = max(rows, key=lambda x: x['x_real_time'])
             print(f"{learner:8} {'on' if record else 'off':6} {r['x_real_time']:6.2f}x "

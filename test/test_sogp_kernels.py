@@ -183,7 +183,8 @@ def test_learner_pins_the_blas_threads():
     if not _blas_threads():
         pytest.skip('no BLAS thread pool visible to threadpoolctl')
     with threadpoolctl.threadpool_limits(limits=2):
-        assert set(_blas_threads()) == {2}  # (this machine's pools allow at least 2)
+        if set(_blas_threads()) != {2}:
+            pytest.skip('the BLAS pools here cannot run 2 threads')
         SogpLearner(2, blas_threads=1)
         assert set(_blas_threads()) == {1}
         SogpLearner(2, blas_threads=2)
