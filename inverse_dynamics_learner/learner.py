@@ -164,6 +164,14 @@ class SogpLearner:
         keep the model (a rebuild of a sparse model with a full basis is path dependent and
         re-rolls its basis; the optimiser continues from its new point and the difference is
         installed once it exceeds the threshold).
+    stuck_velocity, stuck_horizon:
+        v_s (rad/s) and h (s): joint j of a sample counts as stuck when |qd_j| + |qdd_j|·h ≤
+        v_s (its velocity stays below v_s for ±h around the sample); that joint's label is not
+        learned (the other joints' are), not used by the hyperparameter optimiser and not fed
+        to rebuilds.  With stiction, a stuck joint's inverse dynamics is set-valued (any torque
+        inside the breakaway band gives zero acceleration), so its label is no function of the
+        GP input and only inflates the learned noise.  Defaults 0 (off: every label is
+        learned; measured in docs/learner.md) and 0.04 s (half the default sample window).
 
     """
 
@@ -189,6 +197,8 @@ class SogpLearner:
         replay_size: int = 3000,
         rebuild_updates_per_tick: int = 20,
         swap_threshold: float = 0.1,
+        stuck_velocity: float = 0.0,
+        stuck_horizon: float = 0.04,
     ) -> None:
         if isinstance(n_joints, bool) or int(n_joints) != n_joints or n_joints < 1:
             raise ValueError(f'n_joints must be an integer >= 1, got {n_joints!r}')
@@ -227,6 +237,13 @@ class SogpLearner:
         st = float(swap_threshold) if np.isscalar(swap_threshold) else float('nan')
         if not (np.isfinite(st) and st >= 0):
             raise ValueError(f'swap_threshold must be a number >= 0, got {swap_threshold!r}')
+        for name, value in (('stuck_velocity', stuck_velocity),
+                            ('stuck_horizon', stuck_horizon)):
+            v = float(value) if np.isscalar(value) else float('nan')
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f'{name} must be a number >= 0 (rad/s, s), got {value!r}')
+        self.stuck_velocity = float(stuck_velocity)
+        self.stuck_horizon = float(stuck_horizon)
         nr = float(min_noise_ratio) if np.isscalar(min_noise_ratio) else float('nan')
         if not (np.isfinite(nr) and nr >= 0):
             raise ValueError(f'min_noise_ratio must be a number >= 0, got {min_noise_ratio!r}')
@@ -254,6 +271,7 @@ class SogpLearner:
         self._win_z = np.zeros((self.window, dg))
         self._win_r = np.zeros((self.window, n))
         self._win_id = np.full(self.window, -1, np.int64)
+        self._win_m = np.ones((self.window, n), bool)  # joint labels learned (not stuck)
         self._win_count = 0
         self._next_joint = 0
         self.n_ticks = 0
@@ -264,6 +282,8 @@ class SogpLearner:
         self.rebuild_updates_per_tick = int(rebuild_updates_per_tick)
         self._rb_z = np.zeros((self.replay_size, dg))
         self._rb_r = np.zeros((self.replay_size, n))
+        self._rb_m = np.ones((self.replay_size, n), bool)
+        self.n_stuck_labels = np.zeros(n, np.int64)
         self._rb_first_id = 0  # id of the first sample stored since reset/load
         self._build: _Build | None = None
         self._queued: dict[int, tuple[Kernel, float]] = {}  # joint -> (kernel, noise)
@@ -311,21 +331,37 @@ class SogpLearner:
             )
         return m
 
-    def _window_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Window contents in time order: Z (w, 3n), residuals R (w, n), ids (w,)."""
+    def _window_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Window in time order: Z (w, 3n), residuals R (w, n), ids (w,), learned mask (w, n)."""
         c = min(self._win_count, self.window)
         if c < self.window:
-            return self._win_z[:c], self._win_r[:c], self._win_id[:c]
+            return self._win_z[:c], self._win_r[:c], self._win_id[:c], self._win_m[:c]
         start = self._win_count % self.window
         order = np.r_[start:self.window, 0:start]
-        return self._win_z[order], self._win_r[order], self._win_id[order]
+        return self._win_z[order], self._win_r[order], self._win_id[order], self._win_m[order]
+
+    def _window_keep(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint j's window samples that are neither BVs nor stuck: Z, R[:, j], ids."""
+        Z, R, ids, m = self._window_arrays()
+        keep = ~np.isin(ids, self.gp.basis_ids(j)) & m[:, j]
+        return Z[keep], R[keep, j], ids[keep]
 
     def _buffer(self, j: int) -> tuple[np.ndarray, np.ndarray]:
         """Hyperparameter data of joint j: BVs + stored targets, then window samples not BVs."""
         bv, tg = self.gp.basis(j)
-        Z, R, ids = self._window_arrays()
-        keep = ~np.isin(ids, self.gp.basis_ids(j))
-        return np.vstack([bv, Z[keep]]), np.concatenate([tg, R[keep, j]])
+        Z, r, _ = self._window_keep(j)
+        return np.vstack([bv, Z]), np.concatenate([tg, r])
+
+    def learned_joints(self, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """
+        Which joints' labels a sample teaches, (n,) bool, from qd (n,) rad/s and qdd (n,) rad/s².
+
+        False for a stuck joint: |qd| + |qdd|·stuck_horizon ≤ stuck_velocity (see the class
+        docstring); all True when ``stuck_velocity`` is 0.
+        """
+        if self.stuck_velocity <= 0:
+            return np.ones(self.n_joints, bool)
+        return np.abs(qd) + np.abs(qdd) * self.stuck_horizon > self.stuck_velocity
 
     # ------------------------------------------------------------------ protocol
     def observe(self, q: Any, qd: Any, qdd: Any, tau: Any) -> None:
@@ -343,20 +379,33 @@ class SogpLearner:
         if not np.all(np.isfinite(t)):
             raise ValueError('tau must be finite (no NaN/Inf)')
         r = t - self._prior(X)[0]
-        self._observe_scaled(self.gp_inputs(X)[0], r)
+        n = self.n_joints
+        learn = self.learned_joints(X[0, n:2 * n], X[0, 2 * n:])
+        self._observe_scaled(self.gp_inputs(X)[0], r, learn)
 
-    def _observe_scaled(self, z: np.ndarray, r: np.ndarray) -> None:
+    def _observe_scaled(self, z: np.ndarray, r: np.ndarray,
+                        learn: np.ndarray | None = None) -> None:
         sample_id = self.gp.n_observed
+        if learn is None:
+            learn = np.ones(self.n_joints, bool)
         if self.replay_size:
             i = sample_id % self.replay_size
             self._rb_z[i] = z
             self._rb_r[i] = r
-        self.gp.observe_unchecked(z, r)
+            self._rb_m[i] = learn
+        if learn.all():
+            self.gp.observe_unchecked(z, r)
+        else:  # stuck joints: update the others alone; the sample id is used up either way
+            self.n_stuck_labels += ~learn
+            for j in np.flatnonzero(learn):
+                self.gp.update_output(int(j), z, float(r[j]), sample_id)
+            self.gp.n_observed += 1
         if self.window and sample_id % self.window_stride == 0:
             i = self._win_count % self.window
             self._win_z[i] = z
             self._win_r[i] = r
             self._win_id[i] = sample_id
+            self._win_m[i] = learn
             self._win_count += 1
 
     def tick(self) -> None:
@@ -395,11 +444,8 @@ class SogpLearner:
         if self.replay_size:
             self._queued[j] = (kernel, noise)
             return
-        Z, R, ids = self._window_arrays()
-        keep = ~np.isin(ids, self.gp.basis_ids(j))
-        self.gp.rebuild(
-            j, kernel, noise, extra_X=Z[keep], extra_y=R[keep, j], extra_ids=ids[keep]
-        )
+        Z, r, ids = self._window_keep(j)
+        self.gp.rebuild(j, kernel, noise, extra_X=Z, extra_y=r, extra_ids=ids)
         self.n_swaps[j] += 1
 
     # ------------------------------------------------------------------ rebuilds on the buffer
@@ -451,7 +497,14 @@ class SogpLearner:
         newest = self.gp.n_observed
         while budget > 0 and b.next_id < newest:
             i = b.next_id % self.replay_size
-            b.shadow.update_all(self._rb_z[i], self._rb_r[i], b.next_id)
+            m = self._rb_m[i]
+            if m.all():
+                b.shadow.update_all(self._rb_z[i], self._rb_r[i], b.next_id)
+            else:  # only the joints being built whose label is learned (not stuck)
+                for j in b.joints:
+                    if m[j]:
+                        b.shadow.update_output(j, self._rb_z[i], float(self._rb_r[i, j]),
+                                               b.next_id)
             b.next_id += 1
             budget -= 1
         if b.prefix_pos == len(b.prefixes) and b.next_id >= newest:
@@ -528,6 +581,7 @@ class SogpLearner:
             out[p + 'noise'] = float(self.gp.noise[j])
             out[p + 'swaps'] = int(self.n_swaps[j])
             out[p + 'swaps_skipped'] = int(self.n_swaps_skipped[j])
+            out[p + 'stuck_labels'] = int(self.n_stuck_labels[j])
             a = self._adapters[j]
             out[p + 'phase'] = a.phase
             out[p + 'runs'] = int(a.n_runs)
@@ -586,6 +640,8 @@ class SogpLearner:
         self._rb_first_id = 0
         self._win_count = 0
         self._win_id[...] = -1
+        self._win_m[...] = True
+        self._rb_m[...] = True
         for j in range(self.n_joints):
             k = self.gp.kernels[j]
             self._adapters[j].set_log_params(np.r_[k.log_params, np.log(self.gp.noise[j])])
@@ -608,6 +664,8 @@ class SogpLearner:
             'replay_size': self.replay_size,
             'rebuild_updates_per_tick': self.rebuild_updates_per_tick,
             'swap_threshold': self.swap_threshold,
+            'stuck_velocity': self.stuck_velocity,
+            'stuck_horizon': self.stuck_horizon,
         }
 
     def get_state_arrays(self) -> dict[str, np.ndarray]:
@@ -618,6 +676,7 @@ class SogpLearner:
         out['window_z'] = self._win_z.copy()
         out['window_r'] = self._win_r.copy()
         out['window_id'] = self._win_id.copy()
+        out['window_learned'] = self._win_m.copy()
         out['learner_counters'] = np.array(
             [self._win_count, self._next_joint, self.n_ticks, int(self._scaling_given)],
             np.int64,
@@ -627,6 +686,7 @@ class SogpLearner:
         ids = self._replay_ids()
         out['replay_z'] = self._rb_z[ids % max(self.replay_size, 1)]
         out['replay_r'] = self._rb_r[ids % max(self.replay_size, 1)]
+        out['replay_learned'] = self._rb_m[ids % max(self.replay_size, 1)]
         out['replay_first_id'] = np.array([ids[0] if ids.size else self.gp.n_observed], np.int64)
         return out
 
@@ -650,6 +710,9 @@ class SogpLearner:
             win[1].shape != self._win_r.shape or win[2].shape != self._win_id.shape
         ):
             raise ValueError('saved window arrays have the wrong shape')
+        win_m = np.asarray(arrays.get('window_learned', np.ones(win[1].shape, bool)), bool)
+        if win_m.shape != win[1].shape:
+            raise ValueError('saved window_learned must have the shape of window_r')
         if counters.shape != (4,) or swaps.shape != (self.n_joints,):
             raise ValueError('saved learner counters have the wrong shape')
         dg = self.n_inputs + (self.n_joints if ff[0] > 0 else 0)
@@ -660,9 +723,12 @@ class SogpLearner:
         if 'replay_z' in arrays:
             rb_z = np.asarray(arrays['replay_z'], dtype=float)
             rb_r = np.asarray(arrays['replay_r'], dtype=float)
+            # files written before the stuck-joint mask: every label was learned
+            rb_m = np.asarray(arrays.get('replay_learned', np.ones(rb_r.shape, bool)), bool)
             rb_first = int(np.asarray(arrays['replay_first_id']).reshape(-1)[0])
             k = rb_z.shape[0]
             if (rb_z.shape != (k, dg) or rb_r.shape != (k, self.n_joints)
+                    or rb_m.shape != rb_r.shape
                     or rb_first + k != n_seen
                     or not (np.all(np.isfinite(rb_z)) and np.all(np.isfinite(rb_r)))):
                 raise ValueError(
@@ -670,8 +736,10 @@ class SogpLearner:
                     f'(k, {self.n_joints}), finite')
             keep = min(k, self.replay_size)  # a smaller buffer keeps the newest samples
             rb_z, rb_r, rb_first = rb_z[k - keep:], rb_r[k - keep:], n_seen - keep
+            rb_m = rb_m[k - keep:]
         else:  # files written before the replay buffer existed: start with an empty buffer
             rb_z, rb_r = np.zeros((0, dg)), np.zeros((0, self.n_joints))
+            rb_m = np.ones(rb_r.shape, bool)
             rb_first = n_seen
         kernels = [
             make_kernel(self.kernel_type, dg).with_log_params(lps[j])
@@ -692,6 +760,7 @@ class SogpLearner:
         self.scaling = scaling
         self._win_z, self._win_r = win[0].astype(float), win[1].astype(float)
         self._win_id = win[2].astype(np.int64)
+        self._win_m = win_m.copy()
         self._win_count, self._next_joint, self.n_ticks = (int(v) for v in counters[:3])
         self._scaling_given = bool(counters[3])
         self.n_swaps = swaps.copy()
@@ -699,7 +768,8 @@ class SogpLearner:
         self._build, self._queued = None, {}
         self._rb_z = np.zeros((self.replay_size, dg))
         self._rb_r = np.zeros((self.replay_size, self.n_joints))
+        self._rb_m = np.ones((self.replay_size, self.n_joints), bool)
         if rb_z.shape[0]:
             pos = np.arange(rb_first, n_seen) % self.replay_size
-            self._rb_z[pos], self._rb_r[pos] = rb_z, rb_r
+            self._rb_z[pos], self._rb_r[pos], self._rb_m[pos] = rb_z, rb_r, rb_m
         self._rb_first_id = rb_first

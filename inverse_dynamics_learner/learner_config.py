@@ -128,6 +128,13 @@ LEARNER_SCHEMA = ParamSchema(
         ParamSpec('sogp.min_noise_ratio', float, 1e-3, '',
                   'noise floor of the hyperparameter optimiser relative to the kernel amplitude '
                   '(σ_n² >= ratio·θ1; 0 = none)', '>=0'),
+        ParamSpec('sogp.stuck_velocity', float, 0.0, 'rad/s',
+                  'a joint whose velocity stays below this for ±stuck_horizon around a sample is '
+                  'stuck: its label is not learned (set-valued under stiction); 0 = learn all',
+                  '>=0'),
+        ParamSpec('sogp.stuck_horizon', float, 0.04, 's',
+                  'time around a sample over which a stuck joint stays below stuck_velocity '
+                  '(|qd| + |qdd|·horizon <= stuck_velocity)', '>=0'),
         ParamSpec('lwpr.init_d', float, 25.0, '', 'initial distance metric D = init_d·I', '>0'),
         ParamSpec('lwpr.init_alpha', float, 50.0, '', 'initial metric learning rate', '>0'),
         ParamSpec('lwpr.w_gen', float, 0.1, '', 'activation below which a field is created',
@@ -181,6 +188,8 @@ def build_learner(
             replay_size=params['sogp.replay_size'],
             rebuild_updates_per_tick=params['sogp.rebuild_updates_per_tick'],
             swap_threshold=params['sogp.swap_threshold'],
+            stuck_velocity=params['sogp.stuck_velocity'],
+            stuck_horizon=params['sogp.stuck_horizon'],
         )
     if kind == 'lwpr':
         from inverse_dynamics_learner.lwpr import LwprLearner

@@ -184,6 +184,9 @@ def load_learner(path: str | os.PathLike[str], prior: Any = None,
             replay_size=int(cfg.get('replay_size', 3000)),
             rebuild_updates_per_tick=int(cfg.get('rebuild_updates_per_tick', 20)),
             swap_threshold=float(cfg.get('swap_threshold', 0.1)),
+            # files written before the stuck-joint rule learned every label
+            stuck_velocity=float(cfg.get('stuck_velocity', 0.0)),
+            stuck_horizon=float(cfg.get('stuck_horizon', 0.04)),
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f'{path}: incomplete configuration in metadata: {exc}') from exc

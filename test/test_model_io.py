@@ -113,7 +113,8 @@ def test_truncated_and_corrupt_files_fail_clearly(trained, tmp_path):
         load_learner(short)
     flipped = bytearray(data)
     mid = len(data) // 3
-    flipped[mid:mid + 64] = bytes(64)  # zero a block inside the array data
+    # invert a block inside the array data (zeroing it could hit bytes that are zero already)
+    flipped[mid:mid + 64] = bytes(b ^ 0xFF for b in flipped[mid:mid + 64])
     bad = tmp_path / 'bad.npz'
     bad.write_bytes(bytes(flipped))
     with pytest.raises(ValueError, match='truncated or corrupt'):
