@@ -89,7 +89,7 @@ learner:
       rebuild_updates_per_tick: 20  # [updates] SOGP updates per tick spent on a pending rebuild (the old model serves until it is done)
       swap_threshold: 0.1  # [log units] install new hyperparameters only if one differs from the model's by more than this in log space
       friction_features: 0.1  # [rad/s] velocity scale v of the GP inputs tanh(qd/v) added for Coulomb friction (0 = off)
-      min_noise_ratio: 0.001  # noise floor of the hyperparameter optimiser relative to the kernel amplitude (σ_n² >= ratio·θ1; 0 = none)
+      min_noise_ratio: 0.01  # noise floor of the hyperparameter optimiser relative to the kernel amplitude (σ_n² >= ratio·θ1; 0 = none)
       stuck_velocity: 0.0  # [rad/s] a joint whose velocity stays below this for ±stuck_horizon around a sample is stuck: its label is not learned (set-valued under stiction); 0 = learn all
       stuck_horizon: 0.04  # [s] time around a sample over which a stuck joint stays below stuck_velocity (|qd| + |qdd|·horizon <= stuck_velocity)
     lwpr:

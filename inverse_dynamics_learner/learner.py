@@ -151,7 +151,7 @@ class SogpLearner:
         input = scaled x, 3n).  Default 0.1 rad/s.
     min_noise_ratio:
         relative noise floor ρ of the hyperparameter optimiser, σ_n² ≥ ρ·θ1 per joint (default
-        1e-3; 0 = none): the sparse model's noise must cover its approximation error, which the
+        1e-2; 0 = none): the sparse model's noise must cover its approximation error, which the
         exact-GP NLML on the small snapshot does not see.
     replay_size:
         samples kept in the replay buffer on which a swap rebuilds the joint's model (default
@@ -193,7 +193,7 @@ class SogpLearner:
         duplicate_tolerance: float = 1e-6,
         adapter_options: dict[str, Any] | None = None,
         friction_features: float = 0.1,
-        min_noise_ratio: float = 1e-3,
+        min_noise_ratio: float = 1e-2,
         replay_size: int = 3000,
         rebuild_updates_per_tick: int = 20,
         swap_threshold: float = 0.1,

@@ -125,7 +125,7 @@ LEARNER_SCHEMA = ParamSchema(
         ParamSpec('sogp.friction_features', float, 0.1, 'rad/s',
                   'velocity scale v of the GP inputs tanh(qd/v) added for Coulomb friction '
                   '(0 = off)', '>=0'),
-        ParamSpec('sogp.min_noise_ratio', float, 1e-3, '',
+        ParamSpec('sogp.min_noise_ratio', float, 1e-2, '',
                   'noise floor of the hyperparameter optimiser relative to the kernel amplitude '
                   '(σ_n² >= ratio·θ1; 0 = none)', '>=0'),
         ParamSpec('sogp.stuck_velocity', float, 0.0, 'rad/s',
