@@ -97,6 +97,7 @@ class _Build:
         self.prefix_pos = 0
         self.next_id = next_id
 
+
 PriorFn = Callable[[np.ndarray], np.ndarray]
 TICK_MODES = ('round_robin', 'all')
 
