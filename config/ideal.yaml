@@ -67,7 +67,10 @@ learner:
     model_error_scope: "paper"  # what the a-priori model gets wrong: full (masses, inertias, friction, motor inertias, centres of mass) or paper (masses, inertias, friction); simulation only
     model_seed: 0  # seed of the a-priori model error
     update_rate_hz: 100.0  # [Hz] learner tick rate
-    acceleration_half_window: 5  # [samples] half window h of the acceleration estimator (samples are h ms old)
+    sample_window: 0.08  # [s] window of the zero-phase training-sample fit on the message stamps (samples are half a window old)
+    sample_source: "position"  # signal differentiated for the acceleration: quantised but unlagged positions, or the drive velocities
+    sample_min_messages: 8  # [messages] a sample window with fewer messages gives no sample (counted)
+    acceleration_half_window: 0  # [messages] deprecated: 0 = use sample_window; h > 0 = the old estimator over 2h + 1 messages (velocity fit, mean of the two centre efforts)
     diagnostics_rate_hz: 1.0  # [Hz] rate of /learner/diagnostics
     learning_enabled: true  # learn from incoming samples
     model_path: ""  # start from this saved model (.npz), if set
@@ -81,8 +84,13 @@ learner:
       length_scale: 1.0  # [scaled input units] initial length scale ℓ (θ2 = 1/(2ℓ²))
       adapt_hyperparameters: true  # adapt hyperparameters online (one NCG segment per tick)
       window: 50  # [samples] recent samples added to the BVs in the hyperparameter objective
+      replay_size: 3000  # [samples] recent samples kept to rebuild a model after a hyperparameter swap (0 = rebuild at once from the basis vectors and the window)
+      rebuild_updates_per_tick: 20  # [updates] SOGP updates per tick spent on a pending rebuild (the old model serves until it is done)
+      swap_threshold: 0.1  # [log units] install new hyperparameters only if one differs from the model's by more than this in log space
       friction_features: 0.1  # [rad/s] velocity scale v of the GP inputs tanh(qd/v) added for Coulomb friction (0 = off)
-      min_noise_ratio: 0.001  # noise floor of the hyperparameter optimiser relative to the kernel amplitude (σ_n² >= ratio·θ1; 0 = none)
+      min_noise_ratio: 0.01  # noise floor of the hyperparameter optimiser relative to the kernel amplitude (σ_n² >= ratio·θ1; 0 = none)
+      stuck_velocity: 0.0  # [rad/s] a joint whose velocity stays below this for ±stuck_horizon around a sample is stuck: its label is not learned (set-valued under stiction); 0 = learn all
+      stuck_horizon: 0.04  # [s] time around a sample over which a stuck joint stays below stuck_velocity (|qd| + |qdd|·horizon <= stuck_velocity)
     lwpr:
       init_d: 25.0  # initial distance metric D = init_d·I
       init_alpha: 50.0  # initial metric learning rate
