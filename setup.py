@@ -24,6 +24,7 @@ class BuildPyWithConfig(build_py):
         for source in CONFIG_FILES:
             self.copy_file(source, str(target / Path(source).name))
 
+
 setup(
     name=package_name,
     version='0.1.0',

@@ -51,10 +51,10 @@ same kernel is τ̂ = Σ_k w_k τ_k, w_k = ∫_{step k} K:
 
 Either way Σ_k w_k = 1 exactly when the fit reproduces quadratics (positions) or lines
 (velocities).  For a piecewise-constant acceleration a_k the estimate is exactly q̈̂ = Σ w_k a_k,
-so (q̈̂, τ̂) is a consistent inverse-dynamics pair up to the variation of M(q) and h(q, q̇) over the
-window, and white torque noise is averaged down to std σ·‖w‖₂ instead of σ/√2.  Positions are
-the default source: encoder positions are quantised but not lagged, while a drive's velocity is
-a low-passed difference of them and lags the true velocity (measured in
+so (q̈̂, τ̂) is a consistent inverse-dynamics pair up to the variation of M(q) and h(q, q̇)
+over the window, and white torque noise is averaged down to std σ·‖w‖₂ instead of σ/√2.
+Positions are the default source: encoder positions are quantised but not lagged, while a
+drive's velocity is a low-passed difference of them and lags the true velocity (measured in
 ``bench/bench_label_noise.py``; see docs/learner.md).  q and q̇ of the sample come from the same
 position fit at the centre (not the raw quantised or lagged message values).
 

@@ -125,7 +125,7 @@ class RunSpec:
 
     @property
     def key(self) -> str:
-        """Unique name of the run among all worlds and seeds: ``world/seedN/name``."""
+        """Return the run's unique name among all worlds and seeds: ``world/seedN/name``."""
         return f'{self.world}/seed{self.seed}/{self.name}'
 
 

@@ -162,8 +162,8 @@ def true_torque(urdf: str | Path, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
 
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
-    return np.vstack([pin.rnea(model, data, a, b, c) for a, b, c in zip(q, qd, qdd,
-                                                                          strict=True)])
+    rows = zip(q, qd, qdd, strict=True)
+    return np.vstack([pin.rnea(model, data, a, b, c) for a, b, c in rows])
 
 
 def write_joint_states(path: str | Path, streams: dict[str, tuple[list[str], dict]],

@@ -192,7 +192,11 @@ def test_sample_estimator_rejects_bad_input_and_parameters():
 
 
 def _labels(stream, est, every=10, skip=100):
-    """Per sample: estimator output, the plant's truth and the label error τ̂ − ID(q̂, q̇̂, q̈̂)."""
+    """
+    Per sample: estimator output, the plant's truth and the label error.
+
+    The label error is τ̂ − ID(q̂, q̇̂, q̈̂).
+    """
     rows = []
     for i, (st, q, qd, e) in enumerate(zip(stream.stamps_ns, stream.q, stream.qd,
                                            stream.effort, strict=True)):

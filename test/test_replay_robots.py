@@ -45,7 +45,7 @@ from sim_node.cli import load_run_config, main
 from sim_node.replay import error_report, nmse, replay
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import robot_logs  # noqa: E402
+import robot_logs  # noqa: E402, I100
 
 ARM_TOPIC = '/arm/joint_states'
 ARM_NAMES = ['shoulder', 'elbow', 'wrist']
@@ -172,8 +172,8 @@ def test_urdf_joints_missing_from_the_log_are_named(arm3_log, tmp_path):
         replay(path, topic=ARM_TOPIC)  # default Puma prior: joint_1..6
 
 
-def test_cli_lists_the_jointstate_topics_when_the_topic_is_absent(two_arm_bag, tmp_path,
-                                                                   capsys):
+def test_cli_lists_the_jointstate_topics_when_the_topic_is_absent(
+        two_arm_bag, tmp_path, capsys):
     path, streams = two_arm_bag
     assert main(['replay', str(path), '--out', str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
