@@ -67,7 +67,7 @@ learner:
     model_error_scope: "paper"  # what the a-priori model gets wrong: full (masses, inertias, friction, motor inertias, centres of mass) or paper (masses, inertias, friction); simulation only
     model_seed: 0  # seed of the a-priori model error
     update_rate_hz: 100.0  # [Hz] learner tick rate
-    sample_window: 0.08  # [s] window of the zero-phase training-sample fit on the message stamps (samples are half a window old)
+    sample_window: 0.01  # [s] window of the zero-phase training-sample fit on the message stamps (samples are half a window old)
     sample_source: "position"  # signal differentiated for the acceleration: quantised but unlagged positions, or the drive velocities
     sample_min_messages: 8  # [messages] a sample window with fewer messages gives no sample (counted)
     acceleration_half_window: 0  # [messages] deprecated: 0 = use sample_window; h > 0 = the old estimator over 2h + 1 messages (velocity fit, mean of the two centre efforts)

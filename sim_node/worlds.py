@@ -35,7 +35,8 @@ top of the defaults (or of a params file): ``realistic`` is the defaults themsel
 the world before issue 9, so that its results stay reproducible: exact positions and
 velocities, effort = the applied torque, no actuator noise or ripple, no latency, RTB's
 tanh-smoothed friction in the plant, no payload, and a-priori model errors on masses, inertias
-and friction only. ``invdyn run --world NAME`` applies them (explicit ``--set`` wins), and
+and friction only; the learner's sample window is 10 ms (exact sensors need no averaging).
+``invdyn run --world NAME`` applies them (explicit ``--set`` wins), and
 ``config/ideal.yaml`` is the ideal world as a params file (`write_world_file`).
 """
 
@@ -62,6 +63,11 @@ _IDEAL: dict[str, object] = {
     'controller.model_error_scope': 'paper',
     'learner.model_error_scope': 'paper',
     'learner.prior_armature': list(PUMA_ARMATURE),
+    # Exact sensors need no wide sample window: the 80 ms default averages encoder quantisation
+    # at the price of a bias from M(q) and the velocity terms changing within the window, and
+    # with nothing to average only the bias is left (ideal world, seed 0, CT, 32 s: 0.142° with
+    # 80 ms, 0.010° with 10 ms, 0.006° with the old 11-message velocity fit).
+    'learner.sample_window': 0.01,
 }
 
 
