@@ -25,6 +25,10 @@
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-ruamel.yaml</exec_depend>
+  <!-- pip-only libraries, by their rosdep keys (rosdep installs them with pip); mcap comes
+       with mcap-ros2-support -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

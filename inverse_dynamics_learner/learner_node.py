@@ -33,10 +33,11 @@ Subscribes ``/joint_states`` (sensor-data QoS) and ``/reference``; every 1/``upd
 (node clock, simulation time with ``use_sim_time``) calls ``LearnerComponent.update`` and
 publishes ``/feedforward`` and ``/learner/diagnostics``. Services: ``~/reset`` and
 ``~/save_model`` (std_srvs/Trigger; writes ``save_path``), ``~/set_learning``
-(std_srvs/SetBool). Parameters: the ``learner`` section of the params file (``LEARNER_SCHEMA``,
-declared with descriptors, validated; a bad value ends the node with exit code 1); the prior is
-built from ``urdf_path`` (default: the package's Puma 560 URDF), ``model_path`` starts from a
-saved model. All learning happens in the component; rclpy is imported only inside ``main``.
+(std_srvs/SetBool; sets the ``learning_enabled`` parameter, so both always agree).
+Parameters: the ``learner`` section of the params file (``LEARNER_SCHEMA``, declared with
+descriptors, validated; a bad value ends the node with exit code 1); the prior is built from
+``urdf_path`` (default: the package's Puma 560 URDF), ``model_path`` starts from a saved model.
+All learning happens in the component; rclpy is imported only inside ``main``.
 """
 
 from __future__ import annotations
@@ -113,7 +114,8 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
 
         def _on_tick(self) -> None:
             for topic, msg in self.component.update(self.get_clock().now().nanoseconds):
-                self.pubs[topic].publish(ra.to_rclpy(msg, self.types))
+                if not ra.publish_while_ok(self, self.pubs[topic], ra.to_rclpy(msg, self.types)):
+                    return  # shutting down (Ctrl-C)
 
         def _reset(self, request: Any, response: Any) -> Any:
             self.component.reset()
@@ -131,9 +133,14 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
             return response
 
         def _set_learning(self, request: Any, response: Any) -> Any:
-            self.component.set_learning(bool(request.data))
-            response.success = True
-            response.message = 'learning ' + ('on' if request.data else 'off')
+            # Through the parameter, so that `ros2 param get` shows the state; the on-set
+            # callback switches the component.
+            flag = bool(request.data)
+            parameter = type(self.get_parameter('learning_enabled'))
+            (result,) = self.set_parameters([parameter('learning_enabled', value=flag)])
+            response.success = bool(result.successful)
+            response.message = ('learning ' + ('on' if flag else 'off')) if result.successful \
+                else f'not changed: {result.reason}'
             return response
 
         def _on_set_parameters(self, parameters: list[Any]) -> Any:

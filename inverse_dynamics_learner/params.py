@@ -37,12 +37,16 @@ everything before anything runs: an unknown node or key, a wrong type, NaN/Inf, 
 outside its constraint is an error naming ``node.key`` and the expected form (all problems of
 a file are reported together in one :class:`ConfigError`, a ``ValueError``).
 
-Rules: an int is accepted for a float parameter (and converted); a bool is never accepted for
-an int or float; floats must be finite. Nested mappings under ``ros__parameters`` are joined
-with dots (``a: {b: 1}`` is ``a.b``), as ROS 2 does. The node name may carry a namespace
-(``/robot/learner`` matches ``learner``) or be the wildcard ``/**`` (or ``/*``), whose
-parameters apply to every node that declares them; a node's own section wins over the
-wildcard. YAML is read with ruamel.yaml (YAML 1.2, safe loader; duplicate keys are errors).
+Rules: an int is accepted for a float parameter (and converted; also ``[90, 110]`` for a list
+of floats); a bool is never accepted for an int or float; floats must be finite. A list that
+mixes element types in the file (``[90.0, 110]``) is an error, because ROS 2's parser (rcl)
+refuses the whole file for it; ``[]`` is the empty list (rcl leaves it unset, the nodes read
+it as empty, see ``ros_adapters.read_parameters``). Nested mappings under
+``ros__parameters`` are joined with dots (``a: {b: 1}`` is ``a.b``), as ROS 2 does. The node
+name may carry a namespace (``/robot/learner`` matches ``learner``) or be the wildcard ``/**``
+(or ``/*``), whose parameters apply to every node that declares them; a node's own section wins
+over the wildcard. YAML is read with ruamel.yaml (YAML 1.2, safe loader; duplicate keys are
+errors).
 
 Example::
 
@@ -385,8 +389,25 @@ def _flatten(params: Mapping[Any, Any], prefix: str, out: dict[str, Any],
         name = f'{prefix}{key}'
         if isinstance(value, Mapping):
             _flatten(value, name + '.', out, errors, where)
+        elif isinstance(value, list) and len({_yaml_kind(v) for v in value}) > 1:
+            first = next(i for i, v in enumerate(value) if _yaml_kind(v) != _yaml_kind(value[0]))
+            errors.append(f'{where}.{name}[{first}]: a list must not mix element types, got '
+                          f'{value!r} ({_yaml_kind(value[0])} and {_yaml_kind(value[first])});'
+                          ' ROS 2 refuses the whole params file for it: write every element '
+                          'alike, e.g. 110.0 instead of 110 in a list of floats')
         else:
             out[name] = value
+
+
+def _yaml_kind(value: Any) -> str:
+    """Return the YAML scalar kind of one list element, as rcl's parser tells them apart."""
+    if isinstance(value, bool):
+        return 'bool'
+    if isinstance(value, int):
+        return 'integer'
+    if isinstance(value, float):
+        return 'float'
+    return 'string' if isinstance(value, str) else type(value).__name__
 
 
 def _sections(doc: Any, errors: list[str]) -> list[tuple[str, dict[str, Any]]]:

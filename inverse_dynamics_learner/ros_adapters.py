@@ -43,6 +43,10 @@ numeric range, read_only), :func:`declare_parameters` declares a whole schema on
 :func:`read_parameters` reads the values back and validates them with the same rules as
 ``load_config`` (every problem reported together in one :class:`~.params.ConfigError`).
 
+``pin_blas_threads`` limits the BLAS pools of a node process to one thread (the SOGP is 7×
+slower on a busy machine with OpenBLAS's default pool), :func:`publish_while_ok` publishes
+without a traceback during shutdown, and :func:`run_node` runs one node the Jazzy way.
+
 The functions take duck-typed objects (anything with the message attributes; a node with
 ``declare_parameter``/``get_parameter``), so they are tested without ROS.
 
@@ -74,7 +78,10 @@ __all__ = [
     'import_message_types',
     'message_closure',
     'parameter_descriptor',
+    'pin_blas_threads',
+    'publish_while_ok',
     'read_parameters',
+    'run_node',
     'to_rclpy',
     'to_rosbags',
 ]
@@ -88,6 +95,15 @@ _NUMERIC = {
     'int64': (np.int64, 'q'), 'uint64': (np.uint64, 'Q'),
 }
 _FLOATS = ('float64', 'float32')
+#: Schema types whose ROS parameter is declared with dynamic typing, so that an integer-valued
+#: float in the params file (``110`` for ``110.0``, ``[90, 110]``) reaches the schema's coercion
+#: as it does in ``invdyn``; rclpy's static typing would refuse it as an integer (array).
+_INT_ACCEPTING = ('float', 'list[float]')
+#: The environment variables that size the BLAS/OpenMP thread pools of child processes.
+BLAS_THREAD_VARIABLES = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')
+#: OpenBLAS's setter under the names of the numpy/scipy wheels (plain, 64-bit, scipy-openblas).
+_OPENBLAS_SETTERS = ('openblas_set_num_threads', 'openblas_set_num_threads64_',
+                     'scipy_openblas_set_num_threads64_', 'scipy_openblas_set_num_threads')
 _INT64_MAX = 2**63 - 1
 
 #: The message types the three nodes publish, subscribe or use for parameters.
@@ -294,7 +310,8 @@ def parameter_descriptor(spec: ParamSpec, read_only: bool = True) -> Any:
     return types['rcl_interfaces/msg/ParameterDescriptor'](
         name=spec.name, type=spec.ros_type[1], description=spec.description + unit,
         additional_constraints=spec.expected(), read_only=bool(read_only),
-        dynamic_typing=False, floating_point_range=float_range, integer_range=int_range)
+        dynamic_typing=spec.type_name in _INT_ACCEPTING,
+        floating_point_range=float_range, integer_range=int_range)
 
 
 def declare_parameters(node: Any, schema: ParamSchema, types: Mapping[str, type],
@@ -337,18 +354,43 @@ def _python_value(value: Any) -> Any:
     return [_python_value(v) for v in value]
 
 
+def _get_parameter_value(node: Any, name: str) -> Any:
+    """
+    Return the value of parameter ``name``, or None when the params file left it unset.
+
+    rcl's YAML parser turns an empty list (``key: []``) into an unset parameter; rclpy's
+    ``get_parameter`` then raises ``ParameterUninitializedException`` for a statically typed
+    one (and returns ``None`` for a dynamically typed one). Both become None here.
+    """
+    try:
+        return node.get_parameter(name).value
+    except Exception as exc:  # rclpy.exceptions.ParameterUninitializedException (not imported)
+        if type(exc).__name__ == 'ParameterUninitializedException':
+            return None
+        raise
+
+
 def read_parameters(node: Any, schema: ParamSchema) -> dict[str, Any]:
     """
     Read ``schema``'s parameters from ``node`` and validate them as ``load_config`` does.
 
     Returns {key: value}. Every problem (wrong type, NaN/Inf, outside the constraint, unset)
-    is reported together in one :class:`ConfigError` naming ``node.key``.
+    is reported together in one :class:`ConfigError` naming ``node.key``. A list parameter
+    written as ``[]`` in the params file (which rcl leaves unset) is the empty list, as in
+    ``invdyn``; an unset scalar is an error.
     """
     values: dict[str, Any] = {}
     errors = []
     for spec in schema:
-        raw = _python_value(node.get_parameter(spec.name).value)
-        value, err = spec.coerce(raw, f'{schema.node}.{spec.name}')
+        raw = _python_value(_get_parameter_value(node, spec.name))
+        where = f'{schema.node}.{spec.name}'
+        if raw is None and spec.type_name.startswith('list'):
+            raw = []
+        elif raw is None:
+            errors.append(f'{where}: expected {spec.expected()}, got an empty value '
+                          "('[]' or nothing in the params file)")
+            continue
+        value, err = spec.coerce(raw, where)
         if err:
             errors.append(err)
         else:
@@ -358,21 +400,88 @@ def read_parameters(node: Any, schema: ParamSchema) -> dict[str, Any]:
     return values
 
 
+def pin_blas_threads(n_threads: int = 1) -> list[str]:
+    """
+    Limit this process's BLAS thread pools to ``n_threads``; return the libraries changed.
+
+    Sets ``OPENBLAS_NUM_THREADS``/``OMP_NUM_THREADS``/``MKL_NUM_THREADS`` (for child
+    processes and libraries loaded later) and calls OpenBLAS's ``*set_num_threads`` in every
+    OpenBLAS already mapped into the process (numpy's and scipy's wheels each bundle one), so
+    it works after numpy was imported. Without ``/proc`` (not Linux) only the variables are set.
+    """
+    import ctypes
+    import os
+
+    if not isinstance(n_threads, int) or isinstance(n_threads, bool) or n_threads < 1:
+        raise ValueError(f'n_threads must be an int >= 1, got {n_threads!r}')
+    for var in BLAS_THREAD_VARIABLES:
+        os.environ[var] = str(n_threads)
+    try:
+        with open('/proc/self/maps', encoding='utf-8') as maps:
+            paths = sorted({line.split()[-1] for line in maps
+                            if 'openblas' in line.lower() and line.split()[-1].startswith('/')})
+    except OSError:
+        return []
+    changed = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for symbol in _OPENBLAS_SETTERS:
+            setter = getattr(lib, symbol, None)
+            if setter is not None:
+                setter.argtypes, setter.restype = [ctypes.c_int], None
+                setter(n_threads)
+                changed.append(path)
+                break
+    return changed
+
+
+def publish_while_ok(node: Any, publisher: Any, msg: Any) -> bool:
+    """
+    Publish ``msg``; return False, without raising, if the node's context has shut down.
+
+    On Ctrl-C rclpy shuts the context down while a timer callback or the plant thread may
+    still publish ("publisher's context is invalid"); that is the end of the run, not an
+    error. A failure while the context is still valid is raised.
+    """
+    try:
+        publisher.publish(msg)
+        return True
+    except Exception:
+        context = getattr(node, 'context', None)
+        if context is not None and not context.ok():
+            return False
+        raise
+
+
 def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
              startup_errors: tuple[type[BaseException], ...] = (ValueError,)) -> int:
     """
     Run one rclpy node until shutdown, the Jazzy way; return the process exit code.
 
-    ``build()`` creates the node after ``rclpy.init(args)``. A ``startup_errors`` exception
-    (invalid parameters: ``ConfigError`` is a ValueError) is logged as fatal under ``name`` and
-    gives 1; otherwise the node spins until Ctrl-C or an external shutdown, is destroyed and 0
-    is returned. rclpy is imported here, lazily, so this module imports without ROS.
+    Pins the BLAS pools to one thread (:func:`pin_blas_threads`), then ``build()`` creates the
+    node after ``rclpy.init(args)``. A params file that rcl refuses (e.g. a list mixing
+    integers and floats) or a ``startup_errors`` exception (invalid parameters:
+    ``ConfigError`` is a ValueError) is logged as fatal under ``name`` and gives 1; otherwise
+    the node spins until Ctrl-C or an external shutdown, is destroyed and 0 is returned. An
+    error raised by a callback while the context is shutting down (Ctrl-C during a timer) also
+    ends the run with 0 and no traceback. rclpy is imported here, lazily, so this module
+    imports without ROS.
     """
     import rclpy
     import rclpy.executors
     import rclpy.logging
 
-    rclpy.init(args=args)
+    pin_blas_threads(1)
+    try:
+        rclpy.init(args=args)
+    except Exception as err:  # rclpy._rclpy_pybind11.RCLError: arguments or params file
+        rclpy.logging.get_logger(name).fatal(
+            f'cannot start: ROS 2 refused the arguments or the params file: {err}. '
+            'A list must not mix integers and floats (write 110.0, not 110).')
+        return 1
     try:
         node = build()
     except startup_errors as err:
@@ -383,6 +492,10 @@ def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # raised by a callback that ran into the shutdown (Ctrl-C): the normal end
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

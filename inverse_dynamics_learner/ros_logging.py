@@ -48,18 +48,25 @@ class RosLogHandler(logging.Handler):
         self.ros_logger = ros_logger
 
     def emit(self, record: logging.LogRecord) -> None:
-        """Send one record at the matching ROS severity."""
+        """
+        Send one record at the matching ROS severity.
+
+        Each severity is called from its own line: rclpy identifies a log call by the caller's
+        file and line and refuses a different severity from the same place ("Logger severity
+        cannot be changed between calls"), so one shared call would raise on the first record
+        of another level.
+        """
+        text = f'{record.name}: {record.getMessage()}'
         if record.levelno >= logging.CRITICAL:
-            log = self.ros_logger.fatal
+            self.ros_logger.fatal(text)
         elif record.levelno >= logging.ERROR:
-            log = self.ros_logger.error
+            self.ros_logger.error(text)
         elif record.levelno >= logging.WARNING:
-            log = self.ros_logger.warning
+            self.ros_logger.warning(text)
         elif record.levelno >= logging.INFO:
-            log = self.ros_logger.info
+            self.ros_logger.info(text)
         else:
-            log = self.ros_logger.debug
-        log(f'{record.name}: {record.getMessage()}')
+            self.ros_logger.debug(text)
 
 
 def forward_logging(ros_logger: Any, names: tuple[str, ...] = ('inverse_dynamics_learner',

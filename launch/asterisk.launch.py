@@ -40,9 +40,12 @@ Launch arguments:
 
 * ``params_file``: ROS 2 parameters YAML read by all three nodes (default: the package's
   ``config/asterisk.yaml``, the same file ``invdyn run`` reads).
-* ``use_sim_time``: ``true`` (default) makes every node follow ``/clock``, which ``puma_sim``
-  publishes from the simulated plant.
-* ``record``: ``true`` (default) runs ``ros2 bag record -s mcap -a -o <bag_dir>``.
+* ``use_sim_time``: ``true`` (default) makes the learner and the controller follow ``/clock``,
+  which ``puma_sim`` publishes from the simulated plant. ``puma_sim`` itself always runs on
+  wall time: it is the clock's source and must not subscribe to its own 1 kHz ``/clock``.
+* ``record``: ``true`` (default) runs ``ros2 bag record -s mcap -a --use-sim-time -o
+  <bag_dir>``: the bag's log times are simulation time, like the stamps and like the logs of
+  ``invdyn run``, so ``invdyn replay`` of a launch bag sees the same timing as of a runner log.
 * ``bag_dir``: output directory of the recording; it must not exist yet (default:
   ``asterisk_<date>-<time>`` in the current directory).
 """
@@ -59,6 +62,9 @@ from launch_ros.substitutions import FindPackageShare
 
 PACKAGE = 'inverse_dynamics_learner'
 EXECUTABLES = ('puma_sim', 'learner', 'controller')
+#: One BLAS/OpenMP thread per node process (the nodes also pin it themselves at start).
+SINGLE_THREAD_BLAS = dict.fromkeys(
+    ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'), '1')
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -90,21 +96,21 @@ def generate_launch_description() -> LaunchDescription:
             'bag_dir', default_value='asterisk_' + time.strftime('%Y_%m_%d-%H_%M_%S'),
             description='Output directory of the MCAP recording (must not exist)'),
     ]
+    sim_time = {'use_sim_time': ParameterValue(use_sim_time, value_type=bool)}
     nodes = [
         Node(
             package=PACKAGE,
             executable=executable,
             name=executable,
             output='screen',
-            parameters=[
-                params_file,
-                {'use_sim_time': ParameterValue(use_sim_time, value_type=bool)},
-            ],
+            parameters=[params_file,
+                        {'use_sim_time': False} if executable == 'puma_sim' else sim_time],
+            additional_env=SINGLE_THREAD_BLAS,
         )
         for executable in EXECUTABLES
     ]
     recorder = ExecuteProcess(
-        cmd=['ros2', 'bag', 'record', '-s', 'mcap', '-a', '-o', bag_dir],
+        cmd=['ros2', 'bag', 'record', '-s', 'mcap', '-a', '--use-sim-time', '-o', bag_dir],
         name='record',
         output='screen',
         condition=IfCondition(record),

@@ -108,7 +108,9 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
                                             throttle_duration_sec=1.0)
                     continue
                 for topic, msg in produced:
-                    self.pubs[topic].publish(ra.to_rclpy(msg, self.types))
+                    if not ra.publish_while_ok(self, self.pubs[topic],
+                                               ra.to_rclpy(msg, self.types)):
+                        return  # shutting down (Ctrl-C)
             if first <= grid:
                 self.last_ns = grid
 

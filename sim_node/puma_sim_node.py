@@ -32,7 +32,10 @@ The ``puma_sim`` ROS 2 node: a thin rclpy shell around :class:`PlantComponent`.
 A dedicated thread steps the plant every 1/``rate_hz`` (1 kHz) in a
 :class:`~sim_node.node_setup.DeadlineLoop` (absolute deadlines on the monotonic clock, overruns
 counted and logged; not an executor timer) and publishes ``/joint_states`` and ``/clock``
-(sensor-data QoS; the node is the simulation's time source). The executor thread delivers
+(sensor-data QoS; the node is the simulation's time source). The loop starts only when a
+controller publishes commands (and a learner ``/feedforward``, or after ``LEARNER_WAIT_S``):
+until then the arm is held at its initial state and no ``/clock`` runs, so it does not fall
+under gravity while the other nodes start. The executor thread delivers
 ``/effort_controller/commands`` to the component, which applies the newest command and zero
 torque, with a warning, when commands stop for longer than ``command_timeout``. Parameters: the
 ``puma_sim`` section (``PUMA_SIM_SCHEMA``), declared with descriptors and validated (exit code
@@ -42,12 +45,18 @@ torque, with a warning, when commands stop for longer than ``command_timeout``. 
 from __future__ import annotations
 
 import threading
+import time
 from typing import Any
 
 from inverse_dynamics_learner import ros_adapters as ra
 from inverse_dynamics_learner.ros_logging import forward_logging
 from sim_node import node_setup
 from sim_node.scenario import PUMA_SIM_SCHEMA
+
+COMMANDS = '/effort_controller/commands'
+FEEDFORWARD = '/feedforward'
+#: After the controller is up, wait at most this long (s, wall time) for the learner.
+LEARNER_WAIT_S = 15.0
 
 
 def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
@@ -77,10 +86,40 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
                                      '/effort_controller/commands', self._on_command, 10)
             self.loop = node_setup.DeadlineLoop(self.plant.period_ns * 1e-9, self._step)
             self.stop = threading.Event()
-            self.thread = threading.Thread(target=self.loop.run, args=(self.stop.is_set,),
-                                           name='puma_sim_loop', daemon=True)
+            self.started = threading.Event()
+            self.thread = threading.Thread(target=self._run, name='puma_sim_loop', daemon=True)
             self.thread.start()
             self.get_logger().info(f"simulating the Puma 560 at {self.params['rate_hz']:g} Hz")
+
+        def _run(self) -> None:
+            if self._wait_for_peers():
+                self.started.set()
+                self.loop.run(self.stop.is_set)
+
+        def _wait_for_peers(self) -> bool:
+            # Hold the arm (no integration, no /clock) until a controller publishes commands,
+            # then up to LEARNER_WAIT_S for the learner's /feedforward: otherwise the arm falls
+            # under gravity while the other nodes import and build their models, and the
+            # controller starts saturated. Returns False if stopped meanwhile.
+            count = getattr(self, 'count_publishers', None)
+            if count is None:  # a node without the graph API: start at once
+                return True
+            logger = self.get_logger()
+            if count(COMMANDS) == 0:
+                logger.info(f'holding the arm until a controller publishes on {COMMANDS}')
+            while count(COMMANDS) == 0:
+                if self.stop.wait(0.02):
+                    return False
+            deadline = time.monotonic() + LEARNER_WAIT_S
+            if count(FEEDFORWARD) == 0:
+                logger.info(f'controller up; waiting up to {LEARNER_WAIT_S:g} s for a '
+                            f'learner on {FEEDFORWARD}')
+            while count(FEEDFORWARD) == 0 and time.monotonic() < deadline:
+                if self.stop.wait(0.02):
+                    return False
+            logger.info('starting the plant' + (
+                '' if count(FEEDFORWARD) else ' without a learner'))
+            return not self.stop.is_set()
 
         def _on_command(self, msg: Any) -> None:
             cmd = ra.to_rosbags(msg, 'std_msgs/msg/Float64MultiArray')
@@ -92,7 +131,9 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
                 out = self.plant.update(self.sim_ns)
                 self.sim_ns += self.plant.period_ns
             for topic, msg in out:
-                self.pubs[topic].publish(ra.to_rclpy(msg, self.types))
+                if not ra.publish_while_ok(self, self.pubs[topic], ra.to_rclpy(msg, self.types)):
+                    self.stop.set()  # the context is gone (Ctrl-C): end the loop quietly
+                    return
 
         def destroy_node(self) -> None:
             self.stop.set()

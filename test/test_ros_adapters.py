@@ -183,12 +183,14 @@ class FakeNode:
 def test_descriptors_carry_type_unit_range_and_read_only():
     spec = LEARNER_SCHEMA['update_rate_hz']
     d = ra.parameter_descriptor(spec)
-    assert d.type == 3 and d.read_only and not d.dynamic_typing
+    # floats are dynamically typed so that rclpy lets an integer-valued 110 (or [90, 110])
+    # through to the schema, which converts it as invdyn does (issue 10, item 2)
+    assert d.type == 3 and d.read_only and d.dynamic_typing
     assert '[Hz]' in d.description and d.additional_constraints == spec.expected()
     assert d.floating_point_range[0].from_value == 0.0
     assert d.floating_point_range[0].to_value == inf and not d.integer_range
     d = ra.parameter_descriptor(LEARNER_SCHEMA['sogp.max_basis'], read_only=False)
-    assert d.type == 2 and not d.read_only
+    assert d.type == 2 and not d.read_only and not d.dynamic_typing
     assert (d.integer_range[0].from_value, d.integer_range[0].to_value) == (1, 2000)
     d = ra.parameter_descriptor(LEARNER_SCHEMA['sogp.kernel'])
     assert d.type == 4 and not d.floating_point_range and 'ard' in d.additional_constraints

@@ -63,14 +63,16 @@ REQUIRED_EXEC_DEPENDS = frozenset({
     'rclpy', 'sensor_msgs', 'std_msgs', 'std_srvs', 'trajectory_msgs', 'diagnostic_msgs',
     'rosgraph_msgs', 'launch', 'launch_ros', 'ros2bag', 'rosbag2_storage_mcap',
     'python3-numpy', 'pinocchio',
+    # issue 10: every node imports rosbags (and mcap_ros2) at start
+    'python3-rosbags-pip', 'mcap-ros2-support',
 })
 REQUIRED_TEST_DEPENDS = frozenset({
     'ament_copyright', 'ament_flake8', 'ament_pep257', 'python3-pytest',
 })
 
 # Imported top-level module -> (rosdep key for package.xml, pip requirement for setup.py).
-# None means: not available that way (ROS packages are not on PyPI; the pure-PyPI libraries
-# have no rosdep key we could verify, so ROS users install them with pip, see docs/ros.md).
+# None means: not available that way (ROS packages are not on PyPI; mcap, zstandard and lz4
+# have no rosdep key of their own: mcap-ros2-support's pip install brings mcap, see docs/ros.md).
 MODULE_DEPENDENCIES = {
     'numpy': ('python3-numpy', 'numpy'),
     'scipy': ('python3-scipy', 'scipy'),
@@ -78,9 +80,9 @@ MODULE_DEPENDENCIES = {
     'matplotlib': ('python3-matplotlib', 'matplotlib'),
     'ruamel': ('python3-ruamel.yaml', 'ruamel.yaml'),
     'yaml': ('python3-yaml', 'pyyaml'),
-    'mcap': (None, 'mcap'),
-    'mcap_ros2': (None, 'mcap-ros2-support'),
-    'rosbags': (None, 'rosbags'),
+    'mcap': (None, 'mcap'),  # a pip dependency of mcap-ros2-support
+    'mcap_ros2': ('mcap-ros2-support', 'mcap-ros2-support'),
+    'rosbags': ('python3-rosbags-pip', 'rosbags'),
     'zstandard': (None, 'zstandard'),
     'lz4': (None, 'lz4'),
     'rclpy': ('rclpy', None),
@@ -487,11 +489,15 @@ def test_launch_description_starts_three_nodes_and_the_recorder(monkeypatch):
     for node in nodes:
         assert node.kwargs['package'] == PACKAGE
         assert node.kwargs['name'] == node.kwargs['executable']
-        assert node.kwargs['parameters'] == [config('params_file'), {'use_sim_time': sim_time}]
+        # puma_sim publishes /clock, so it never follows it (issue 10, item 6)
+        own_time = False if node.kwargs['executable'] == 'puma_sim' else sim_time
+        assert node.kwargs['parameters'] == [config('params_file'), {'use_sim_time': own_time}]
+        assert node.kwargs['additional_env']['OPENBLAS_NUM_THREADS'] == '1'
 
     (recorder,) = [e for e in entities if _kind(e) == 'launch.actions.ExecuteProcess']
-    assert recorder.kwargs['cmd'] == ['ros2', 'bag', 'record', '-s', 'mcap', '-a', '-o',
-                                      config('bag_dir')]
+    # log times in simulation time, like the stamps and the runner's logs
+    assert recorder.kwargs['cmd'] == ['ros2', 'bag', 'record', '-s', 'mcap', '-a',
+                                      '--use-sim-time', '-o', config('bag_dir')]
     assert recorder.kwargs['condition'] == sys.modules['launch.conditions'].IfCondition(
         config('record'))
     assert len(entities) == len(declared) + len(nodes) + 1
