@@ -34,6 +34,11 @@ calls the learner's services. Checks: puma_sim publishes /joint_states and /cloc
 1 kHz, the controller publishes /reference and commands, the learner answers with
 /feedforward and diagnostics, the services work, and a bad parameter ends a node with exit
 code 1.
+
+Also on real rclpy (issue 10): a params file with ``[]`` for a list and integer-valued floats
+reads the same in the nodes as in ``invdyn``; a list mixing integers and floats is refused by
+both with a clear error; ``RosLogHandler`` forwards records of changing severity through a real
+rclpy logger.
 """
 
 import threading
@@ -106,6 +111,8 @@ def test_the_three_nodes_talk(ros, tmp_path):
             assert future.result().success, name
         assert (tmp_path / 'model.npz').is_file()
         assert not learn.component.learning_enabled
+        # issue 10, item 7: the service goes through the parameter, so both agree
+        assert learn.get_parameter('learning_enabled').value is False
     finally:
         executor.shutdown()
         for node in (sim, ctrl, learn, probe):
@@ -117,3 +124,82 @@ def test_bad_parameter_exits_non_zero():
 
     code = learner_node.main(['--ros-args', '-p', 'update_rate_hz:=-5.0'])
     assert code == 1
+
+
+PARAMS_EMPTY_AND_INTEGERS = """\
+controller:
+  ros__parameters:
+    kp: [900, 900, 900, 100, 100, 100]   # integers for a list of floats
+    rate_hz: 1000                        # an integer for a float
+learner:
+  ros__parameters:
+    prior_armature: []                   # none
+    update_rate_hz: 100
+"""
+
+
+def _params_of(node_name, schema, path):
+    """Declare ``schema`` on a real rclpy node reading ``path`` and return what it reads."""
+    from inverse_dynamics_learner import ros_adapters as ra
+    import rclpy.node
+    import rclpy.parameter
+
+    rclpy.init(args=['--ros-args', '--params-file', str(path)])
+    try:
+        node = rclpy.node.Node(node_name)
+        types = ra.import_message_types(ra.ADAPTER_TYPES)
+        ra.declare_parameters(node, schema, types,
+                              parameter_type=rclpy.parameter.Parameter.Type)
+        values = ra.read_parameters(node, schema)
+        node.destroy_node()
+        return values
+    finally:
+        rclpy.try_shutdown()
+
+
+def test_empty_list_and_integer_valued_floats_read_like_invdyn(tmp_path):
+    from inverse_dynamics_learner.learner_config import LEARNER_SCHEMA
+    from inverse_dynamics_learner.params import load_config
+    from sim_node.scenario import CONTROLLER_SCHEMA
+
+    path = tmp_path / 'params.yaml'
+    path.write_text(PARAMS_EMPTY_AND_INTEGERS)
+    config = load_config(path, [CONTROLLER_SCHEMA, LEARNER_SCHEMA])
+    ctrl = _params_of('controller', CONTROLLER_SCHEMA, path)
+    learn = _params_of('learner', LEARNER_SCHEMA, path)
+    assert ctrl == config['controller']
+    assert learn == config['learner']
+    assert ctrl['kp'] == [900.0, 900.0, 900.0, 100.0, 100.0, 100.0]
+    assert isinstance(ctrl['rate_hz'], float) and learn['prior_armature'] == []
+
+
+def test_a_list_mixing_integers_and_floats_is_refused_by_both(tmp_path):
+    from inverse_dynamics_learner.params import ConfigError, load_config
+    from sim_node import controller_node
+    from sim_node.scenario import CONTROLLER_SCHEMA
+
+    path = tmp_path / 'params.yaml'
+    path.write_text('controller:\n  ros__parameters:\n'
+                    '    kp: [900.0, 900, 900.0, 100.0, 100.0, 100.0]\n')
+    with pytest.raises(ConfigError, match=r'controller\.kp\[1\].*mix'):
+        load_config(path, [CONTROLLER_SCHEMA])
+    assert controller_node.main(['--ros-args', '--params-file', str(path)]) == 1
+
+
+def test_ros_log_handler_forwards_changing_severities_through_rclpy(ros):
+    import logging
+
+    from inverse_dynamics_learner.ros_logging import RosLogHandler
+    import rclpy.node
+
+    node = rclpy.node.Node('log_probe')
+    logger = logging.getLogger('inverse_dynamics_learner.test_log_probe')
+    logger.addHandler(RosLogHandler(node.get_logger()))
+    logger.setLevel(logging.DEBUG)
+    try:
+        for level in (logging.WARNING, logging.INFO, logging.ERROR, logging.WARNING,
+                      logging.CRITICAL, logging.DEBUG):
+            logger.log(level, 'record at level %d', level)  # rclpy raised on the 2nd before
+    finally:
+        logger.handlers.clear()
+        node.destroy_node()

@@ -38,6 +38,7 @@ descriptor, range enforced).
 
 from array import array
 from math import inf, nan
+import os
 
 from inverse_dynamics_learner import learner_setup
 from inverse_dynamics_learner import ros_adapters as ra
@@ -377,3 +378,67 @@ def test_deadline_loop_resynchronises_after_a_stall():
         node_setup.DeadlineLoop(0.0, lambda: None)
     with pytest.raises(ValueError, match='max_lag'):
         node_setup.DeadlineLoop(1e-3, lambda: None, max_lag=0)
+
+
+_OPENBLAS_GETTERS = ('openblas_get_num_threads', 'openblas_get_num_threads64_',
+                     'scipy_openblas_get_num_threads64_', 'scipy_openblas_get_num_threads')
+
+
+def _openblas_threads(path):
+    import ctypes
+
+    lib = ctypes.CDLL(path)
+    for name in _OPENBLAS_GETTERS:
+        getter = getattr(lib, name, None)
+        if getter is not None:
+            getter.restype = ctypes.c_int
+            return getter()
+    raise AssertionError(f'{path} has no openblas_get_num_threads')
+
+
+def test_pin_blas_threads_sets_every_loaded_openblas_to_one_thread(monkeypatch):
+    """Issue 10, item 7: the nodes pin BLAS after numpy is imported; OpenBLAS reports it."""
+    for var in ra.BLAS_THREAD_VARIABLES:
+        monkeypatch.setenv(var, '4')
+    np.linalg.svd(np.eye(3))  # numpy's OpenBLAS is loaded
+    changed = ra.pin_blas_threads(2)
+    if not changed:
+        pytest.skip('this numpy uses no OpenBLAS (nothing to pin)')
+    assert all(_openblas_threads(path) == 2 for path in changed)
+    assert ra.pin_blas_threads(1) == changed
+    assert all(_openblas_threads(path) == 1 for path in changed)
+    assert all(os.environ[var] == '1' for var in ra.BLAS_THREAD_VARIABLES)
+    with pytest.raises(ValueError, match='n_threads'):
+        ra.pin_blas_threads(0)
+
+
+class ParameterUninitializedException(Exception):  # noqa: N818 (rclpy's name)
+    """Stands in for rclpy's exception of the same name (matched by name, rclpy not needed)."""
+
+
+def test_an_unset_parameter_from_an_empty_list_is_the_empty_list_like_invdyn(tmp_path):
+    """An empty list, which rcl leaves unset, reads as []; an unset scalar is an error."""
+    node = FakeNode()
+    ra.declare_parameters(node, LEARNER_SCHEMA, FAKE_TYPES)
+    real_get = node.get_parameter
+
+    def get_parameter(name):
+        if name in ('prior_armature', 'update_rate_hz'):
+            raise ParameterUninitializedException(name)
+        return real_get(name)
+
+    node.get_parameter = get_parameter
+    with pytest.raises(ConfigError) as err:
+        ra.read_parameters(node, LEARNER_SCHEMA)
+    assert 'learner.update_rate_hz' in str(err.value) and 'empty value' in str(err.value)
+    assert 'prior_armature' not in str(err.value)
+    def only_armature_unset(name):
+        if name == 'prior_armature':
+            raise ParameterUninitializedException(name)
+        return real_get(name)
+
+    node.get_parameter = only_armature_unset
+    assert ra.read_parameters(node, LEARNER_SCHEMA)['prior_armature'] == []
+    path = tmp_path / 'p.yaml'
+    path.write_text('learner:\n  ros__parameters:\n    prior_armature: []\n')
+    assert load_config(path, [LEARNER_SCHEMA])['learner']['prior_armature'] == []

@@ -1,0 +1,197 @@
+# Copyright 2026 Inverse dynamics learner maintainers
+#
+# Redistribution and use in source and binary forms, with or without
+# modification, are permitted provided that the following conditions are met:
+#
+#    * Redistributions of source code must retain the above copyright
+#      notice, this list of conditions and the following disclaimer.
+#
+#    * Redistributions in binary form must reproduce the above copyright
+#      notice, this list of conditions and the following disclaimer in the
+#      documentation and/or other materials provided with the distribution.
+#
+#    * Neither the name of the Inverse dynamics learner maintainers nor the names of its
+#      contributors may be used to endorse or promote products derived from
+#      this software without specific prior written permission.
+#
+# THIS SOFTWARE IS PROVIDED BY THE COPYRIGHT HOLDERS AND CONTRIBUTORS "AS IS"
+# AND ANY EXPRESS OR IMPLIED WARRANTIES, INCLUDING, BUT NOT LIMITED TO, THE
+# IMPLIED WARRANTIES OF MERCHANTABILITY AND FITNESS FOR A PARTICULAR PURPOSE
+# ARE DISCLAIMED. IN NO EVENT SHALL THE COPYRIGHT HOLDER OR CONTRIBUTORS BE
+# LIABLE FOR ANY DIRECT, INDIRECT, INCIDENTAL, SPECIAL, EXEMPLARY, OR
+# CONSEQUENTIAL DAMAGES (INCLUDING, BUT NOT LIMITED TO, PROCUREMENT OF
+# SUBSTITUTE GOODS OR SERVICES; LOSS OF USE, DATA, OR PROFITS; OR BUSINESS
+# INTERRUPTION) HOWEVER CAUSED AND ON ANY THEORY OF LIABILITY, WHETHER IN
+# CONTRACT, STRICT LIABILITY, OR TORT (INCLUDING NEGLIGENCE OR OTHERWISE)
+# ARISING IN ANY WAY OUT OF THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE
+# POSSIBILITY OF SUCH DAMAGE.
+
+"""
+A probe for the real-ROS tier: subscribe to the graph for a while and print what it saw as JSON.
+
+Run as a separate process in a ROS 2 environment (``python test/ros_probe.py --seconds 5``).
+It waits up to ``--wait`` seconds for the first ``/feedforward`` (all three nodes up), then
+counts ``/joint_states``, ``/effort_controller/commands``, ``/feedforward`` and ``/clock`` for
+``--seconds`` of wall time. The JSON holds per topic: the message count and rate (Hz, from the
+arrival times), whether every numeric value was finite, the vector lengths seen and the joint
+names; the last ``/learner/diagnostics`` key/values; the graph's topics with their types and
+the node names. With ``--rogue`` it also publishes bad messages (NaN, wrong length, wrong joint
+names, stamps going back) on each node input topic while it listens.
+"""
+
+import argparse
+import json
+import math
+import sys
+import time
+
+
+def _finite(values) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def main(argv=None) -> int:
+    """Listen (and optionally publish rogue messages); print one JSON object; return 0."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument('--seconds', type=float, default=5.0)
+    parser.add_argument('--wait', type=float, default=60.0)
+    parser.add_argument('--rogue', action='store_true')
+    args = parser.parse_args(argv)
+
+    from diagnostic_msgs.msg import DiagnosticArray
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import qos_profile_sensor_data
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    rclpy.init()
+    node = Node('ros_probe')
+    stats = {}
+    counting = {'on': False}
+    diagnostics = {}
+
+    def record(topic, lengths, names, finite):
+        if not counting['on']:
+            return
+        s = stats.setdefault(topic, {'count': 0, 'times': [], 'finite': True, 'lengths': set(),
+                                     'names': None})
+        s['count'] += 1
+        s['times'].append(time.monotonic())
+        s['finite'] = s['finite'] and finite
+        s['lengths'].update(lengths)
+        if names is not None:
+            s['names'] = list(names)
+
+    first_ff = {'seen': False}
+
+    def on_js(m):
+        record('/joint_states', [len(m.position), len(m.velocity), len(m.effort)], m.name,
+               _finite(m.position) and _finite(m.velocity) and _finite(m.effort))
+
+    def on_cmd(m):
+        record('/effort_controller/commands', [len(m.data)], None, _finite(m.data))
+
+    def on_ff(m):
+        first_ff['seen'] = True
+        effort = [v for p in m.points for v in p.effort]
+        record('/feedforward', [len(p.effort) for p in m.points], m.joint_names, _finite(effort))
+
+    def on_clock(m):
+        record('/clock', [], None, True)
+
+    def on_diag(m):
+        for status in m.status:
+            if status.name == 'learner':
+                diagnostics.update({kv.key: kv.value for kv in status.values})
+
+    node.create_subscription(JointState, '/joint_states', on_js, qos_profile_sensor_data)
+    node.create_subscription(Float64MultiArray, '/effort_controller/commands', on_cmd, 10)
+    node.create_subscription(JointTrajectory, '/feedforward', on_ff, 10)
+    node.create_subscription(Clock, '/clock', on_clock, qos_profile_sensor_data)
+    node.create_subscription(DiagnosticArray, '/learner/diagnostics', on_diag, 10)
+    rogue = {}
+    if args.rogue:
+        rogue = {
+            '/joint_states': node.create_publisher(JointState, '/joint_states',
+                                                   qos_profile_sensor_data),
+            '/effort_controller/commands': node.create_publisher(
+                Float64MultiArray, '/effort_controller/commands', 10),
+            '/feedforward': node.create_publisher(JointTrajectory, '/feedforward', 10),
+            '/reference': node.create_publisher(JointTrajectory, '/reference', 10),
+        }
+    names = [f'joint_{i + 1}' for i in range(6)]
+    sent = {'count': 0}
+
+    def bad_messages():
+        nan6, short = [math.nan] * 6, [0.0] * 5
+        js = []
+        for pos, nm in ((nan6, names), (short, names[:5]), ([0.0] * 6, ['x'] * 6)):
+            m = JointState(name=nm, position=pos, velocity=[0.0] * len(pos),
+                           effort=[0.0] * len(pos))
+            js.append(m)
+        old = JointState(name=names, position=[0.0] * 6, velocity=[0.0] * 6, effort=[0.0] * 6)
+        old.header.stamp.sec = 0  # older than anything the plant published: out of order
+        js.append(old)
+        cmds = [Float64MultiArray(data=nan6), Float64MultiArray(data=short),
+                Float64MultiArray(data=[math.inf] * 6)]
+        trajs = []
+        for values, nm in ((nan6, names), (short, names), ([0.0] * 6, ['x'] * 6)):
+            t = JointTrajectory(joint_names=nm)
+            t.points = [JointTrajectoryPoint(positions=values, velocities=values,
+                                             accelerations=values, effort=values)]
+            trajs.append(t)
+        return js, cmds, trajs
+
+    def publish_rogue():
+        js, cmds, trajs = bad_messages()
+        for m in js:
+            rogue['/joint_states'].publish(m)
+        for m in cmds:
+            rogue['/effort_controller/commands'].publish(m)
+        for m in trajs:
+            rogue['/feedforward'].publish(m)
+            rogue['/reference'].publish(m)
+        sent['count'] += len(js) + len(cmds) + 2 * len(trajs)
+
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    deadline = time.monotonic() + args.wait
+    while not first_ff['seen'] and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
+    counting['on'] = True
+    start = time.monotonic()
+    next_rogue = start
+    while time.monotonic() - start < args.seconds:
+        executor.spin_once(timeout_sec=0.01)
+        if rogue and time.monotonic() >= next_rogue:
+            publish_rogue()
+            next_rogue += 0.1
+    window = time.monotonic() - start
+    counting['on'] = False
+    end = time.monotonic() + 1.5  # let the last diagnostics arrive
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    out = {'window_s': window, 'feedforward_seen_before_window': first_ff['seen'],
+           'rogue_sent': sent['count'], 'diagnostics': diagnostics,
+           'topics': dict(node.get_topic_names_and_types()),
+           'nodes': sorted(node.get_node_names()), 'stats': {}}
+    for topic, s in stats.items():
+        times = s['times']
+        span = times[-1] - times[0] if len(times) > 1 else 0.0
+        gaps = [b - a for a, b in zip(times[:-1], times[1:], strict=True)]
+        out['stats'][topic] = {
+            'count': s['count'], 'rate_hz': (len(times) - 1) / span if span > 0 else 0.0,
+            'finite': s['finite'], 'lengths': sorted(s['lengths']), 'names': s['names'],
+            'max_gap_ms': 1e3 * max(gaps, default=0.0)}
+    print(json.dumps(out))
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
