@@ -34,7 +34,8 @@ It waits up to ``--wait`` seconds for the first ``/feedforward`` (all three node
 counts ``/joint_states``, ``/effort_controller/commands``, ``/feedforward`` and ``/clock`` for
 ``--seconds`` of wall time. The JSON holds per topic: the message count and rate (Hz, from the
 arrival times), whether every numeric value was finite, the vector lengths seen and the joint
-names; the last ``/learner/diagnostics`` key/values; the graph's topics with their types and
+names; the largest command and the largest change between two consecutive commands (N·m);
+the last ``/learner/diagnostics`` key/values; the graph's topics with their types and
 the node names. With ``--rogue`` it also publishes bad messages (NaN, wrong length, wrong joint
 names, stamps going back) on each node input topic while it listens.
 """
@@ -48,6 +49,13 @@ import time
 
 def _finite(values) -> bool:
     return all(math.isfinite(v) for v in values)
+
+
+def _quantile(values, q: float) -> float:
+    if not values:
+        return 0.0
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
 def main(argv=None) -> int:
@@ -92,8 +100,17 @@ def main(argv=None) -> int:
         record('/joint_states', [len(m.position), len(m.velocity), len(m.effort)], m.name,
                _finite(m.position) and _finite(m.velocity) and _finite(m.effort))
 
+    last_cmd = {'data': None, 'max_step': 0.0, 'max_abs': 0.0}
+
     def on_cmd(m):
         record('/effort_controller/commands', [len(m.data)], None, _finite(m.data))
+        if counting['on'] and _finite(m.data):
+            data = list(m.data)
+            if last_cmd['data'] is not None and len(data) == len(last_cmd['data']):
+                step = max(abs(a - b) for a, b in zip(data, last_cmd['data'], strict=True))
+                last_cmd['max_step'] = max(last_cmd['max_step'], step)
+            last_cmd['max_abs'] = max([last_cmd['max_abs'], *map(abs, data)])
+            last_cmd['data'] = data
 
     def on_ff(m):
         first_ff['seen'] = True
@@ -178,7 +195,8 @@ def main(argv=None) -> int:
     out = {'window_s': window, 'feedforward_seen_before_window': first_ff['seen'],
            'rogue_sent': sent['count'], 'diagnostics': diagnostics,
            'topics': dict(node.get_topic_names_and_types()),
-           'nodes': sorted(node.get_node_names()), 'stats': {}}
+           'nodes': sorted(node.get_node_names()), 'stats': {},
+           'command_max_step': last_cmd['max_step'], 'command_max_abs': last_cmd['max_abs']}
     for topic, s in stats.items():
         times = s['times']
         span = times[-1] - times[0] if len(times) > 1 else 0.0
@@ -186,7 +204,8 @@ def main(argv=None) -> int:
         out['stats'][topic] = {
             'count': s['count'], 'rate_hz': (len(times) - 1) / span if span > 0 else 0.0,
             'finite': s['finite'], 'lengths': sorted(s['lengths']), 'names': s['names'],
-            'max_gap_ms': 1e3 * max(gaps, default=0.0)}
+            'max_gap_ms': 1e3 * max(gaps, default=0.0),
+            'p50_gap_ms': 1e3 * _quantile(gaps, 0.5), 'p99_gap_ms': 1e3 * _quantile(gaps, 0.99)}
     print(json.dumps(out))
     node.destroy_node()
     rclpy.try_shutdown()

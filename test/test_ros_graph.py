@@ -58,132 +58,20 @@ whole file with one line elsewhere. Everything runs in separate processes on loo
 Rates are asserted only loosely (the graph is alive); bench/bench_ros_graph.py measures them.
 """
 
-import json
 import os
 from pathlib import Path
 import re
-import shutil
 import signal
 import subprocess
-import sys
 
 import pytest
+import ros_graph
 
-REPO = Path(__file__).resolve().parents[1]
-PROBE = REPO / 'test' / 'ros_probe.py'
-SETUP = Path('/opt/ros/jazzy/setup.bash')
-PACKAGE = 'inverse_dynamics_learner'
-NODES = ('puma_sim', 'learner', 'controller')
-NAMES = [f'joint_{i + 1}' for i in range(6)]
-
-
-def _sourced(script: Path, env: dict[str, str]) -> dict[str, str] | None:
-    """Return the environment after ``source script`` in bash, or None if that fails."""
-    result = subprocess.run(['bash', '-c', f'source "{script}" > /dev/null && env -0'],
-                            env=env, capture_output=True, timeout=120)
-    if result.returncode != 0:
-        return None
-    pairs = (item.split('=', 1) for item in result.stdout.decode().split('\0') if '=' in item)
-    return dict(pairs)
-
-
-def _ros_environment() -> dict[str, str] | None:
-    """Return a ROS 2 Jazzy environment (the current one if sourced), or None."""
-    env = dict(os.environ)
-    if env.get('ROS_DISTRO') == 'jazzy' and shutil.which('ros2', path=env.get('PATH')):
-        return env
-    if SETUP.is_file():
-        sourced = _sourced(SETUP, env)
-        if sourced and sourced.get('ROS_DISTRO') == 'jazzy':
-            return sourced
-    return None
-
-
-ROS_ENV = _ros_environment()
-if ROS_ENV is None:
-    pytest.skip('real-ROS tier: no ROS 2 Jazzy here (nothing sourced, no /opt/ros/jazzy)',
-                allow_module_level=True)
-COLCON = Path(sys.executable).parent / 'colcon'
-if not COLCON.is_file():
-    pytest.skip(f'real-ROS tier: ROS 2 Jazzy found, but no colcon beside {sys.executable} '
-                '(pip install colcon-common-extensions; .ci/run does)', allow_module_level=True)
-
-
-def _graph_env(install: Path) -> dict[str, str]:
-    env = _sourced(install / 'setup.bash', ROS_ENV)
-    assert env is not None, f'cannot source {install / "setup.bash"}'
-    env.update({
-        'ROS_DOMAIN_ID': str(100 + os.getpid() % 100),
-        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-        'RMW_IMPLEMENTATION': env.get('RMW_IMPLEMENTATION', 'rmw_cyclonedds_cpp'),
-        'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1',
-        'PYTHONUNBUFFERED': '1', 'RCUTILS_COLORIZED_OUTPUT': '0',
-    })
-    env.pop('ROS_LOCALHOST_ONLY', None)
-    return env
-
-
-class Graph:
-    """The built package, its environment and the processes started in it."""
-
-    def __init__(self, base: Path) -> None:
-        """Build the package with colcon under ``base``."""
-        self.base = base
-        (base / 'colcon_home').mkdir()
-        env = dict(ROS_ENV, COLCON_HOME=str(base / 'colcon_home'))
-        result = subprocess.run(
-            [str(COLCON), '--log-base', str(base / 'log'), 'build', '--merge-install',
-             '--base-paths', str(REPO), '--build-base', str(base / 'build'),
-             '--install-base', str(base / 'install'), '--event-handlers', 'console_direct+'],
-            cwd=base, env=env, capture_output=True, text=True, timeout=300)
-        output = result.stdout + result.stderr
-        assert result.returncode == 0, 'colcon build failed:\n' + output[-4000:]
-        self.install = base / 'install'
-        self.env = _graph_env(self.install)
-        self.config = self.install / 'share' / PACKAGE / 'config' / 'asterisk.yaml'
-        self.procs: list[tuple[subprocess.Popen, Path]] = []
-
-    def start(self, cmd: list[str], name: str) -> subprocess.Popen:
-        """Start ``cmd`` in its own process group, output to ``<base>/<name>.log``."""
-        log = self.base / f'{name}.log'
-        proc = subprocess.Popen(cmd, cwd=self.base, env=self.env, stdout=log.open('w'),
-                                stderr=subprocess.STDOUT, start_new_session=True)
-        self.procs.append((proc, log))
-        return proc
-
-    def interrupt(self, proc: subprocess.Popen, timeout: float = 60.0) -> tuple[int, str]:
-        """Ctrl-C: SIGINT to the process group; return (exit code, its output)."""
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            code = proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            code = proc.wait()
-        log = next(log for p, log in self.procs if p is proc)
-        return code, log.read_text(errors='replace')
-
-    def cli(self, *args: str, timeout: float = 90.0) -> str:
-        """Run ``ros2 <args>`` and return its output (stdout + stderr)."""
-        result = subprocess.run(['ros2', *args], cwd=self.base, env=self.env,
-                                capture_output=True, text=True, timeout=timeout)
-        return result.stdout + result.stderr
-
-    def probe(self, seconds: float = 5.0, rogue: bool = False) -> dict:
-        """Run the probe subscriber for ``seconds`` and return what it saw."""
-        cmd = [sys.executable, str(PROBE), '--seconds', str(seconds), '--wait', '120']
-        result = subprocess.run(cmd + (['--rogue'] if rogue else []), cwd=self.base,
-                                env=self.env, capture_output=True, text=True, timeout=240)
-        assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
-        return json.loads(result.stdout.strip().splitlines()[-1])
-
-    def close(self) -> None:
-        """Kill whatever still runs, and the ros2 daemon of this domain."""
-        for proc, _log in self.procs:
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
-        subprocess.run(['ros2', 'daemon', 'stop'], env=self.env, capture_output=True,
-                       timeout=60)
+ROS_SKIP = ros_graph.missing()
+if ROS_SKIP:
+    pytest.skip(f'real-ROS tier: {ROS_SKIP}', allow_module_level=True)
+Graph = ros_graph.Graph
+PACKAGE, NODES, NAMES = ros_graph.PACKAGE, ros_graph.NODES, ros_graph.NAMES
 
 
 @pytest.fixture(scope='module')
@@ -196,10 +84,12 @@ def graph(tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def launched(graph):
-    """``ros2 launch`` of the package's launch file, recording into <base>/bag."""
+    """``ros2 launch`` of the package's launch file, recording into <base>/bag if it can."""
+    record = ros_graph.has_package(graph.env, 'rosbag2_storage_mcap')
     proc = graph.start(['ros2', 'launch', PACKAGE, 'asterisk.launch.py',
-                        f'bag_dir:={graph.base / "bag"}'], 'launch')
-    state = {'proc': proc, 'probe': graph.probe(5.0)}
+                        f'record:={str(record).lower()}', f'bag_dir:={graph.base / "bag"}'],
+                       'launch')
+    state = {'proc': proc, 'record': record, 'probe': graph.probe(5.0)}
     return state
 
 
@@ -273,10 +163,13 @@ def test_rogue_messages_are_rejected_and_nothing_non_finite_is_commanded(graph, 
 def test_ctrl_c_of_the_launch_ends_every_process_cleanly(graph, launched):
     code, output = graph.interrupt(launched['proc'])
     assert 'Traceback' not in output, output[-6000:]
-    for name in (*NODES, 'record'):
+    for name in (*NODES, 'record') if launched['record'] else NODES:
         assert re.search(rf'\[{name}-\d+\]: process has finished cleanly', output), \
             f'{name} did not exit cleanly:\n{output[-6000:]}'
     assert code == 0, output[-3000:]
+    if not launched['record']:
+        pytest.skip('rosbag2_storage_mcap is not installed: launched with record:=false, '
+                    'bag not checked')
     _check_bag(graph.base / 'bag')
 
 
