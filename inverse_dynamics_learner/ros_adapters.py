@@ -65,6 +65,8 @@ from array import array
 from collections.abc import Callable, Iterable, Mapping
 from importlib import import_module
 from math import ceil, floor, inf
+import signal
+import threading
 from typing import Any
 
 from inverse_dynamics_learner.params import ConfigError, ParamSchema, ParamSpec
@@ -467,8 +469,8 @@ def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
     ``ConfigError`` is a ValueError) is logged as fatal under ``name`` and gives 1; otherwise
     the node spins until Ctrl-C or an external shutdown, is destroyed and 0 is returned. An
     error raised by a callback while the context is shutting down (Ctrl-C during a timer) also
-    ends the run with 0 and no traceback. rclpy is imported here, lazily, so this module
-    imports without ROS.
+    ends the run with 0 and no traceback, and a second SIGINT during the clean-up is ignored.
+    rclpy is imported here, lazily, so this module imports without ROS.
     """
     import rclpy
     import rclpy.executors
@@ -489,14 +491,56 @@ def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
         rclpy.try_shutdown()
         return 1
     try:
+        _spin_until_shutdown(node)
+    except KeyboardInterrupt:  # a further Ctrl-C right at the end of the clean-up
+        pass
+    return 0
+
+
+def _spin_until_shutdown(node: Any) -> None:
+    """Spin ``node`` until Ctrl-C or shutdown, then destroy it and shut rclpy down."""
+    import rclpy
+    import rclpy.executors
+
+    try:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     except Exception:
-        if rclpy.ok():
+        # A callback or the executor ran into the shutdown (Ctrl-C): rclpy's signal handler
+        # shuts the context down from its own thread, so give it a moment to show.
+        if not _context_ends(rclpy, 1.0):
             raise
-        # raised by a callback that ran into the shutdown (Ctrl-C): the normal end
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        # A terminal's Ctrl-C reaches every process of the group and `ros2 launch` forwards
+        # another SIGINT: ignore it while cleaning up (launch escalates to SIGTERM if needed).
+        previous = _ignore_sigint()
+        try:
+            node.destroy_node()
+            rclpy.try_shutdown()
+        finally:
+            _restore_sigint(previous)
+
+
+def _context_ends(rclpy: Any, timeout: float) -> bool:
+    """Return whether ``rclpy.ok()`` turns false within ``timeout`` seconds."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while rclpy.ok():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def _ignore_sigint() -> Any:
+    """Ignore SIGINT (main thread only); return the previous handler, or None."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _restore_sigint(previous: Any) -> None:
+    if previous is not None:
+        signal.signal(signal.SIGINT, previous)

@@ -46,6 +46,9 @@ import math
 import sys
 import time
 
+ROGUE_FRAME = 'rogue'
+ROGUE_OFFSET = 7
+
 
 def _finite(values) -> bool:
     return all(math.isfinite(v) for v in values)
@@ -96,13 +99,27 @@ def main(argv=None) -> int:
 
     first_ff = {'seen': False}
 
+    rogue_seen = {'count': 0}
+
+    def is_rogue(m) -> bool:
+        # The rogue messages are marked where the nodes do not look (frame_id; a command's
+        # layout, which ros2_control and the plant ignore), so the listener can tell them apart.
+        marked = (m.layout.data_offset == ROGUE_OFFSET if hasattr(m, 'layout')
+                  else m.header.frame_id == ROGUE_FRAME)
+        rogue_seen['count'] += marked
+        return marked
+
     def on_js(m):
+        if is_rogue(m):
+            return
         record('/joint_states', [len(m.position), len(m.velocity), len(m.effort)], m.name,
                _finite(m.position) and _finite(m.velocity) and _finite(m.effort))
 
     last_cmd = {'data': None, 'max_step': 0.0, 'max_abs': 0.0}
 
     def on_cmd(m):
+        if is_rogue(m):
+            return
         record('/effort_controller/commands', [len(m.data)], None, _finite(m.data))
         if counting['on'] and _finite(m.data):
             data = list(m.data)
@@ -113,6 +130,8 @@ def main(argv=None) -> int:
             last_cmd['data'] = data
 
     def on_ff(m):
+        if is_rogue(m):
+            return
         first_ff['seen'] = True
         effort = [v for p in m.points for v in p.effort]
         record('/feedforward', [len(p.effort) for p in m.points], m.joint_names, _finite(effort))
@@ -146,18 +165,19 @@ def main(argv=None) -> int:
     def bad_messages():
         nan6, short = [math.nan] * 6, [0.0] * 5
         js = []
-        for pos, nm in ((nan6, names), (short, names[:5]), ([0.0] * 6, ['x'] * 6)):
+        for pos, nm in ((nan6, names), (short, names[:5]), ([0.0] * 6, ['x'] * 6),
+                        ([0.0] * 6, names)):  # the last one: stamp 0, i.e. out of order
             m = JointState(name=nm, position=pos, velocity=[0.0] * len(pos),
                            effort=[0.0] * len(pos))
+            m.header.frame_id = ROGUE_FRAME
             js.append(m)
-        old = JointState(name=names, position=[0.0] * 6, velocity=[0.0] * 6, effort=[0.0] * 6)
-        old.header.stamp.sec = 0  # older than anything the plant published: out of order
-        js.append(old)
-        cmds = [Float64MultiArray(data=nan6), Float64MultiArray(data=short),
-                Float64MultiArray(data=[math.inf] * 6)]
+        cmds = [Float64MultiArray(data=d) for d in (nan6, short, [math.inf] * 6)]
+        for m in cmds:
+            m.layout.data_offset = ROGUE_OFFSET
         trajs = []
         for values, nm in ((nan6, names), (short, names), ([0.0] * 6, ['x'] * 6)):
             t = JointTrajectory(joint_names=nm)
+            t.header.frame_id = ROGUE_FRAME
             t.points = [JointTrajectoryPoint(positions=values, velocities=values,
                                              accelerations=values, effort=values)]
             trajs.append(t)
@@ -193,7 +213,8 @@ def main(argv=None) -> int:
     while time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)
     out = {'window_s': window, 'feedforward_seen_before_window': first_ff['seen'],
-           'rogue_sent': sent['count'], 'diagnostics': diagnostics,
+           'rogue_sent': sent['count'], 'rogue_seen': rogue_seen['count'],
+           'diagnostics': diagnostics,
            'topics': dict(node.get_topic_names_and_types()),
            'nodes': sorted(node.get_node_names()), 'stats': {},
            'command_max_step': last_cmd['max_step'], 'command_max_abs': last_cmd['max_abs']}
