@@ -40,7 +40,8 @@ diagnostics. Prints one table and, with ``--json``, the raw numbers.
 
 Run (ROS 2 Jazzy installed, colcon in this Python)::
 
-    python bench/bench_ros_graph.py [--seconds 10] [--warmup 10] [--no-record] [--json]
+    python bench/bench_ros_graph.py [--seconds 10] [--warmup 10] [--no-record] [--wall-time]
+        [--json]
 """
 
 from __future__ import annotations
@@ -63,13 +64,14 @@ SUMMARY = re.compile(r'stopped after (\d+) steps, (\d+) overruns \(max ([\d.]+) 
                      r'(\d+) skipped')
 
 
-def run(seconds: float, warmup: float, record: bool) -> dict:
+def run(seconds: float, warmup: float, record: bool, sim_time: bool = True) -> dict:
     """Run the launch graph once; return the probe's numbers and the plant's summary."""
     with tempfile.TemporaryDirectory(prefix='bench_ros_graph_') as tmp:
         graph = ros_graph.Graph(Path(tmp))
         try:
             proc = graph.start(['ros2', 'launch', ros_graph.PACKAGE, 'asterisk.launch.py',
                                 f'record:={"true" if record else "false"}',
+                                f'use_sim_time:={"true" if sim_time else "false"}',
                                 f'bag_dir:={Path(tmp) / "bag"}'], 'launch')
             graph.probe(1.0)  # until /feedforward flows
             time.sleep(warmup)
@@ -93,14 +95,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--seconds', type=float, default=10.0, help='measuring window (s)')
     parser.add_argument('--warmup', type=float, default=10.0, help='wait before (s)')
     parser.add_argument('--no-record', action='store_true', help='launch with record:=false')
+    parser.add_argument('--wall-time', action='store_true',
+                        help='launch with use_sim_time:=false (no /clock subscriptions)')
     parser.add_argument('--json', action='store_true', help='also print the raw numbers')
     args = parser.parse_args(argv)
     why = ros_graph.missing()
     if why:
         print(f'bench_ros_graph: {why}', file=sys.stderr)
         return 1
-    result = run(args.seconds, args.warmup, not args.no_record)
+    result = run(args.seconds, args.warmup, not args.no_record, not args.wall_time)
     print(f'launch graph, record={"off" if args.no_record else "on"}, '
+          f'use_sim_time={"false" if args.wall_time else "true"}, '
           f'{args.seconds:g} s window after {args.warmup:g} s warm-up')
     print(f'{"topic":30s} {"Hz":>8s} {"nominal":>8s} {"p50 ms":>7s} {"p99 ms":>7s} '
           f'{"max ms":>7s}')
