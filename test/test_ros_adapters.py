@@ -432,6 +432,7 @@ def test_an_unset_parameter_from_an_empty_list_is_the_empty_list_like_invdyn(tmp
         ra.read_parameters(node, LEARNER_SCHEMA)
     assert 'learner.update_rate_hz' in str(err.value) and 'empty value' in str(err.value)
     assert 'prior_armature' not in str(err.value)
+
     def only_armature_unset(name):
         if name == 'prior_armature':
             raise ParameterUninitializedException(name)
