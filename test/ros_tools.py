@@ -46,9 +46,9 @@ def missing_tool(reason: str) -> None:
 
 def find_executable(name: str) -> str:
     """Return the path of a Debian or ROS tool, or skip/fail the test when it is absent."""
-    found = shutil.which(name)
-    if found is None and os.access('/usr/bin/' + name, os.X_OK):
-        found = '/usr/bin/' + name
+    # Debian's tool first: the tests run the tools without PYTHONPATH (no venv paths), which
+    # suits /usr/bin's but breaks a sourced ROS 2's own copy in /opt/ros/<distro>/bin.
+    found = '/usr/bin/' + name if os.access('/usr/bin/' + name, os.X_OK) else shutil.which(name)
     if found is None:
         missing_tool(f'{name} is not installed')
     return found
