@@ -85,7 +85,7 @@ def graph(tmp_path_factory):
 @pytest.fixture(scope='module')
 def launched(graph):
     """``ros2 launch`` of the package's launch file, recording into <base>/bag if it can."""
-    record = ros_graph.has_package(graph.env, 'rosbag2_storage_mcap')
+    record = all(ros_graph.has_package(graph.env, p) for p in ('ros2bag', 'rosbag2_storage_mcap'))
     proc = graph.start(['ros2', 'launch', PACKAGE, 'asterisk.launch.py',
                         f'record:={str(record).lower()}', f'bag_dir:={graph.base / "bag"}'],
                        'launch')
@@ -169,8 +169,8 @@ def test_ctrl_c_of_the_launch_ends_every_process_cleanly(graph, launched):
             f'{name} did not exit cleanly:\n{output[-6000:]}'
     assert code == 0, output[-3000:]
     if not launched['record']:
-        pytest.skip('rosbag2_storage_mcap is not installed: launched with record:=false, '
-                    'bag not checked')
+        pytest.skip('ros2bag or rosbag2_storage_mcap is not installed: launched with '
+                    'record:=false, bag not checked')
     _check_bag(graph.base / 'bag')
 
 
