@@ -66,6 +66,10 @@ def arm3_log(tmp_path_factory):
     return path, sim
 
 
+def _arm3_config():
+    return load_run_config(None, ['learner.sample_window=0.01'])
+
+
 @pytest.fixture(scope='module')
 def arm3_replays(arm3_log):
     """Replays of the arm log: no prior, the wrong-mass URDF, the exact URDF."""
@@ -73,7 +77,7 @@ def arm3_replays(arm3_log):
     # This arm moves at up to ~4 rad/s with exact sensing: a 10 ms sample window (the default
     # 80 ms suits the Puma's slow asterisk under encoder quantisation; over 80 ms this arm's
     # M(q) changes enough to bias the label by ~1 N·m, see docs/replay.md).
-    cfg = load_run_config(None, ['learner.sample_window=0.01'])
+    cfg = _arm3_config()
     return {'none': replay(path, cfg, topic=ARM_TOPIC, prior='none', joints=ARM_NAMES),
             'apriori': replay(path, cfg, topic=ARM_TOPIC, urdf=robot_logs.ARM3_APRIORI),
             'exact': replay(path, cfg, topic=ARM_TOPIC, urdf=robot_logs.ARM3,
@@ -153,8 +157,8 @@ def test_nmse_against_a_direct_computation():
 
 def test_joint_subset_by_name_equals_the_columns_of_the_full_replay(arm3_log, arm3_replays):
     path, _ = arm3_log
-    sub = replay(path, topic=ARM_TOPIC, prior='none', joints=['wrist', 'shoulder'],
-                 holdout_fraction=0)
+    sub = replay(path, _arm3_config(), topic=ARM_TOPIC, prior='none',
+                 joints=['wrist', 'shoulder'], holdout_fraction=0)
     full = arm3_replays['none']
     assert sub.component.joint_names == ['wrist', 'shoulder']
     assert np.allclose(sub.efforts, full.efforts[:, [2, 0]], rtol=0, atol=1e-12)
