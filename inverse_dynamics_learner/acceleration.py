@@ -175,24 +175,13 @@ class AccelerationEstimator:
             the buffer is unchanged then.
 
         """
-        n = self.n_joints
         i = self._head
         if self._count and stamp_ns <= self._last_stamp:
             raise ValueError(
                 f'stamp_ns must increase strictly: got {stamp_ns} after {self._last_stamp}')
         # Validate in a scratch buffer first, so that a rejected state leaves the ring unchanged.
         scratch = self._scratch
-        for k, (name, value) in enumerate((('q', q), ('qd', qd), ('effort', effort))):
-            arr = np.asarray(value, dtype=float)
-            if arr.shape != (n,):
-                raise ValueError(f'{name} must have shape ({n},), got {arr.shape}')
-            scratch[k] = arr
-        # One finite check for all three vectors: the sum is finite only if every entry is (an
-        # overflowing sum of finite entries merely takes the exact path below).
-        if not math.isfinite(scratch.sum()):
-            for k, name in enumerate(('q', 'qd', 'effort')):
-                if not np.all(np.isfinite(scratch[k])):
-                    raise ValueError(f'{name} must be finite, got {scratch[k]}')
+        _check_state(self.n_joints, scratch, q, qd, effort)
         self._q[i] = scratch[0]
         self._qd[i] = scratch[1]
         self._effort[i] = scratch[2]
@@ -235,6 +224,8 @@ def _check_state(
     n: int, scratch: np.ndarray, q: np.ndarray, qd: np.ndarray, effort: np.ndarray
 ) -> None:
     """Copy q, qd, effort into scratch (3, n) or raise ValueError naming the bad field."""
+    # One finite check for all three vectors: the sum is finite only if every entry is (an
+    # overflowing sum of finite entries merely takes the exact per-field path).
     for k, (name, value) in enumerate((('q', q), ('qd', qd), ('effort', effort))):
         arr = np.asarray(value, dtype=float)
         if arr.shape != (n,):
