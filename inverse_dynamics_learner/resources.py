@@ -50,7 +50,7 @@ import sys
 
 PACKAGE = 'inverse_dynamics_learner'
 #: The files of ``config/`` that every install ships.
-CONFIG_FILES = ('asterisk.yaml', 'puma560.urdf', 'puma560_apriori.urdf')
+CONFIG_FILES = ('asterisk.yaml', 'ideal.yaml', 'puma560.urdf', 'puma560_apriori.urdf')
 
 _SOURCE_CONFIG = Path(__file__).resolve().parents[1] / 'config'
 
@@ -95,6 +95,23 @@ def config_file(name: str) -> Path:
             return path
     raise FileNotFoundError(f'config file {name!r} of {PACKAGE} not found; looked in: '
                             + ', '.join(str(p) for p in places))
+
+
+def resolve_user_path(path: str) -> Path:
+    """
+    Return ``path`` if it exists, else the shipped config file of that bare name.
+
+    ``invdyn run --config ideal.yaml`` then works from any directory after a plain install. A
+    path with a directory part, or a bare name that is neither a file here nor shipped, is
+    returned unchanged so that the caller's own "cannot read" error names what the user typed.
+    """
+    given = Path(path)
+    if given.exists() or given.name != str(path):
+        return given
+    try:
+        return config_file(given.name)
+    except FileNotFoundError:
+        return given
 
 
 def config_path_or_default(name: str) -> Path:

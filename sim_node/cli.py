@@ -59,7 +59,9 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                     'learns its inverse dynamics at 100 Hz; record all topics to run.mcap and '
                     'write report.json and PNG plots to --out.',
         epilog=RUN_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument('--config', help='ROS 2 params YAML (default: built-in defaults, the same '
+    p.add_argument('--config', help='ROS 2 params YAML; a bare name such as ideal.yaml that is '
+                   'not a file here is looked up among the shipped configs (default: built-in '
+                   'defaults, the same '
                    'as config/asterisk.yaml)')
     p.add_argument('--duration', type=float, help='simulated seconds (invdyn.duration, '
                    'default 64 = 10 asterisk cycles)')
@@ -94,9 +96,10 @@ def _add_config(sub: argparse._SubParsersAction) -> None:
 def load_run_config(path: str | None, overrides: Sequence[str]) -> object:
     """Load (or default) and validate the scenario config, then apply overrides."""
     from inverse_dynamics_learner.params import apply_overrides, load_config
+    from inverse_dynamics_learner.resources import resolve_user_path
     from sim_node.scenario import SCHEMAS
 
-    config = load_config(path, SCHEMAS)
+    config = load_config(None if path is None else resolve_user_path(path), SCHEMAS)
     if overrides:
         config = apply_overrides(config, list(overrides))
     return config

@@ -124,3 +124,23 @@ def test_missing_config_file_names_the_places_looked(tmp_path):
         resources.config_file('../config/puma560.urdf')
     assert resources.config_file('puma560.urdf').read_bytes() == \
         (REPO / 'config' / 'puma560.urdf').read_bytes()
+
+
+def test_cli_config_resolves_bare_shipped_names(tmp_path, monkeypatch):
+    """``--config ideal.yaml`` finds the shipped file from any directory; a local file wins."""
+    from inverse_dynamics_learner.params import ConfigError, load_config
+    from sim_node.cli import load_run_config
+    from sim_node.scenario import SCHEMAS
+
+    monkeypatch.chdir(tmp_path)
+    shipped = load_config(REPO / 'config' / 'ideal.yaml', SCHEMAS)
+    assert load_run_config('ideal.yaml', []) == shipped
+    assert shipped != load_config(None, SCHEMAS)  # the ideal preset differs from the defaults
+    (tmp_path / 'ideal.yaml').write_text('invdyn:\n  ros__parameters:\n    duration: 3.0\n')
+    local = load_run_config('ideal.yaml', [])  # a file of that name here is the user's own
+    assert local['invdyn']['duration'] == 3.0
+    assert local['puma_sim'] == load_config(None, SCHEMAS)['puma_sim']
+    with pytest.raises(ConfigError, match='no_such.yaml'):
+        load_run_config('no_such.yaml', [])
+    with pytest.raises(ConfigError, match='sub/ideal.yaml'):
+        load_run_config('sub/ideal.yaml', [])  # a path with a directory is never redirected
