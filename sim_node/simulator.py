@@ -52,6 +52,7 @@ import math
 
 import numpy as np
 import pinocchio as pin
+from sim_node import plant_kernels
 from sim_node.friction import FrictionModel, StickSlipFriction
 
 __all__ = ['EFFORT_SOURCES', 'PumaSimulator', 'SimState', 'SimulationDivergedError',
@@ -311,12 +312,19 @@ class PumaSimulator:
                                friction.viscous.tolist(), (friction.stiction_ratio - 1).tolist(),
                                friction.static_pos.tolist(), friction.static_neg.tolist(),
                                1.0 / friction.stribeck_velocity)
+            self._ss_coef = np.array([friction.coulomb_pos, friction.coulomb_neg,
+                                      friction.viscous, friction.stiction_ratio - 1,
+                                      friction.static_pos, friction.static_neg])
+            self._ss_inv_vs = 1.0 / friction.stribeck_velocity
+            self._compiled = plant_kernels.AVAILABLE
+            plant_kernels.warm_up()
         self._block = 1000  # noise samples drawn per generator call
         self._lower = -lim
         self._tau_f = np.zeros(n)
         self._tau_net = np.zeros(n)
         self._qdd = np.zeros(n)
         self._qd_next = np.zeros(n)
+        self._m_diag_arr = np.zeros(n)
         self.reset(np.zeros(n))
 
     # ------------------------------------------------------------------ state
@@ -525,11 +533,37 @@ class PumaSimulator:
         """Return diag M(q) (kg·m²) as a list, re-evaluated at most every 10 steps."""
         if self._m_diag is None or self._step - self._m_diag_step >= 10:
             self._m_diag = pin.crba(self.model, self.data, q).diagonal().tolist()
+            self._m_diag_arr[:] = self._m_diag
             self._m_diag_step = self._step
         return self._m_diag
 
     def _stick_slip_substeps(self, tau_applied: np.ndarray) -> np.ndarray:
         """Integrate one step with stick-slip friction (event rule, class docstring); q̈₀."""
+        if not self._compiled:
+            return self._stick_slip_substeps_py(tau_applied)
+        # compiled kernels around one ABA per substep (plant_kernels.py): the same operations
+        # as the Python reference below, bit for bit
+        q, qd = self._q, self._qd
+        model, data, h = self.model, self.data, self.h
+        coef, inv_vs = self._ss_coef, self._ss_inv_vs
+        stuck, hold = self._stuck, self._hold
+        tau_f, tau_net, new, m_diag = self._tau_f, self._tau_net, self._qd_next, self._m_diag_arr
+        net_torque, advance = plant_kernels.stick_slip_net_torque, plant_kernels.stick_slip_advance
+        have_m = False
+        qdd_true = None
+        for _ in range(self.substeps):
+            net_torque(qd, stuck, hold, coef, inv_vs, tau_applied, tau_f, tau_net)
+            qdd = pin.aba(model, data, q, qd, tau_net)
+            if qdd_true is None:
+                qdd_true = qdd
+            if advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new) < 0:
+                self._mass_diagonal(q)  # fills m_diag (cached over 10 steps)
+                have_m = True
+                advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, True, new)
+        return qdd_true
+
+    def _stick_slip_substeps_py(self, tau_applied: np.ndarray) -> np.ndarray:
+        """Python reference of `_stick_slip_substeps` (used without numba; tests compare)."""
         # Scalar Python per joint: for 6 joints far cheaper than a dozen numpy calls.
         q, qd, buf = self._q, self._qd, self._qdd
         model, data, h = self.model, self.data, self.h

@@ -37,6 +37,7 @@ from inverse_dynamics_learner import ros_messages as rm
 import numpy as np
 import pinocchio as pin
 import pytest
+from sim_node import plant_kernels
 from sim_node.friction import FrictionModel, StickSlipFriction
 from sim_node.plant_component import PlantComponent
 from sim_node.puma560 import (
@@ -434,3 +435,31 @@ def test_stick_slip_law_matches_its_formula_and_differs_from_the_prior_shape() -
     assert np.all(f(small) > 1.25 * prior(small))           # stiction, not a smooth ramp
     with pytest.raises(ValueError, match='stiction_ratio'):
         StickSlipFriction(np.ones(6), np.ones(6), -np.ones(6), stiction_ratio=0.9)
+
+
+@pytest.mark.skipif(not plant_kernels.AVAILABLE, reason='numba not importable')
+def test_compiled_stick_slip_substeps_are_bit_for_bit_the_python_reference() -> None:
+    # Coasting to rest (joints stick one by one), then a torque that breaks some joints away
+    # and leaves others stuck, reversing: every branch of the event rule is taken.
+    sims = []
+    for compiled in (True, False):
+        sim = PumaSimulator(MODEL, StickSlipFriction.from_parameters(PARAMS), seed=0,
+                            torque_noise=0.2, substeps=3)
+        sim._compiled = compiled
+        sim.reset(np.array([0.0, 0.8, -3.0, 0.1, 0.7, 0.0]),
+                  np.array([0.3, -0.2, 0.3, 0.5, -0.5, 0.4]))
+        sims.append(sim)
+    rbd = RigidBodyDynamics(MODEL)
+    breakaway = StickSlipFriction.from_parameters(PARAMS).static_pos
+    stuck_seen, slip_seen = set(), set()
+    for k in range(3000):
+        tau = rbd.gravity(sims[0].state.q)
+        if k >= 1500:
+            tau = tau + 1.5 * breakaway * np.sin(np.arange(6) + k * 0.004)
+        a, b = (s.step(tau) for s in sims)
+        for name in ('q', 'qd', 'qdd_true', 'tau_applied'):
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (k, name)
+        assert np.array_equal(sims[0].stuck, sims[1].stuck)
+        stuck_seen.update(np.flatnonzero(sims[0].stuck).tolist())
+        slip_seen.update(np.flatnonzero(~sims[0].stuck).tolist())
+    assert stuck_seen == slip_seen == set(range(6))            # all joints stuck and slipped

@@ -1,0 +1,148 @@
+# Copyright 2026 Inverse dynamics learner maintainers
+#
+# Redistribution and use in source and binary forms, with or without
+# modification, are permitted provided that the following conditions are met:
+#
+#    * Redistributions of source code must retain the above copyright
+#      notice, this list of conditions and the following disclaimer.
+#
+#    * Redistributions in binary form must reproduce the above copyright
+#      notice, this list of conditions and the following disclaimer in the
+#      documentation and/or other materials provided with the distribution.
+#
+#    * Neither the name of the Inverse dynamics learner maintainers nor the names of its
+#      contributors may be used to endorse or promote products derived from
+#      this software without specific prior written permission.
+#
+# THIS SOFTWARE IS PROVIDED BY THE COPYRIGHT HOLDERS AND CONTRIBUTORS "AS IS"
+# AND ANY EXPRESS OR IMPLIED WARRANTIES, INCLUDING, BUT NOT LIMITED TO, THE
+# IMPLIED WARRANTIES OF MERCHANTABILITY AND FITNESS FOR A PARTICULAR PURPOSE
+# ARE DISCLAIMED. IN NO EVENT SHALL THE COPYRIGHT HOLDER OR CONTRIBUTORS BE
+# LIABLE FOR ANY DIRECT, INDIRECT, INCIDENTAL, SPECIAL, EXEMPLARY, OR
+# CONSEQUENTIAL DAMAGES (INCLUDING, BUT NOT LIMITED TO, PROCUREMENT OF
+# SUBSTITUTE GOODS OR SERVICES; LOSS OF USE, DATA, OR PROFITS; OR BUSINESS
+# INTERRUPTION) HOWEVER CAUSED AND ON ANY THEORY OF LIABILITY, WHETHER IN
+# CONTRACT, STRICT LIABILITY, OR TORT (INCLUDING NEGLIGENCE OR OTHERWISE)
+# ARISING IN ANY WAY OUT OF THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE
+# POSSIBILITY OF SUCH DAMAGE.
+
+
+"""
+Compiled (numba) kernels of the stick-slip substep of `PumaSimulator` (everything but the ABA).
+
+A substep with `StickSlipFriction` is: friction torque per joint (slipping: Stribeck law; stuck:
+the holding torque) → τ_net = τ_applied − τ_f → q̈ = ABA(q, q̇, τ_net) (Pinocchio, C++, called
+from Python between the two kernels) → the Karnopp event rule per joint → q̇ ← q̇_new,
+q += h·q̇.  The scalar Python loops of the reference (`PumaSimulator._stick_slip_substeps_py`)
+cost ≈ 30 µs per step on 6 joints; these kernels do the same IEEE operations in the same order
+(no fast-math, so no FMA contraction or reassociation; ``exp`` is the C library's), so the
+trajectories are bit-for-bit those of the reference (tested in ``test/test_simulator.py``).
+
+Coefficient layout ``coef`` (6, n): rows Tc⁺, Tc⁻, b, Ts/Tc − 1, Ts⁺, Ts⁻ (N·m, N·m·s/rad, 1,
+N·m); ``inv_vs`` = 1/v_s (s/rad).  State: ``stuck`` (n,) bool, ``hold`` (n,) N·m, updated in
+place.  numba is optional: ``AVAILABLE`` is False without it and the simulator then runs the
+Python reference.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+try:  # numba is a declared dependency, but the plant must work without it
+    import numba
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    numba = None
+
+AVAILABLE = numba is not None
+_WARM = False
+
+
+def _jit(fn: Any) -> Any:
+    """Compile with numba.njit (no fast-math), cached on disk where possible."""
+    if numba is None:
+        return fn
+    try:
+        return numba.njit(cache=True, nogil=True)(fn)
+    except Exception:  # noqa: BLE001 - no writable cache locator: compile per process
+        return numba.njit(cache=False, nogil=True)(fn)
+
+
+@_jit
+def stick_slip_net_torque(qd: np.ndarray, stuck: np.ndarray, hold: np.ndarray,
+                          coef: np.ndarray, inv_vs: float, tau_applied: np.ndarray,
+                          tau_f: np.ndarray, tau_net: np.ndarray) -> None:
+    """Write the friction torque τ_f (n,) N·m and τ_net = τ_applied − τ_f (n,) N·m."""
+    for j in range(qd.shape[0]):
+        x = qd[j]
+        if stuck[j]:
+            f = hold[j]
+        elif x > 0.0:
+            y = x * inv_vs
+            f = coef[0, j] * (1.0 + coef[3, j] * math.exp(-y * y)) + coef[2, j] * x
+        elif x < 0.0:
+            y = x * inv_vs
+            f = coef[1, j] * (1.0 + coef[3, j] * math.exp(-y * y)) + coef[2, j] * x
+        else:
+            f = 0.0
+        tau_f[j] = f
+        tau_net[j] = tau_applied[j] - f
+
+
+@_jit
+def stick_slip_advance(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
+                       stuck: np.ndarray, hold: np.ndarray, tau_f: np.ndarray,
+                       coef: np.ndarray, m_diag: np.ndarray, have_m: bool,
+                       new: np.ndarray) -> int:
+    """
+    Apply the event rule and integrate: q̇ ← q̇_new, q += h·q̇ (in place).
+
+    Returns -1 without changing anything when an event needs diag M(q) (``m_diag`` (n,) kg·m²)
+    and ``have_m`` is False (the caller evaluates it and calls again); else the number of
+    joints that went through the event rule (0: every joint slipped on in its direction).
+    """
+    n = qd.shape[0]
+    events = 0
+    for j in range(n):
+        new[j] = qd[j] + h * qdd[j]
+        if stuck[j] or not qd[j] * new[j] > 0.0:
+            events += 1
+    if events and not have_m:
+        return -1
+    if events:
+        for j in range(n):
+            if not stuck[j] and qd[j] * new[j] > 0.0:
+                continue  # slipping on in the same direction
+            net = tau_f[j] + m_diag[j] * qdd[j]
+            tsp = coef[4, j]
+            tsn = coef[5, j]
+            if stuck[j] and not (tsn <= net and net <= tsp):
+                ts = tsp if net > 0.0 else tsn
+                new[j] = h * (net - ts) / m_diag[j]  # breaks away
+                stuck[j] = False
+                hold[j] = 0.0
+            else:  # sticks (or reaches / crosses zero and is caught)
+                new[j] = 0.0
+                stuck[j] = True
+                hold[j] = tsn if net < tsn else (tsp if net > tsp else net)
+    for j in range(n):
+        qd[j] = new[j]
+        q[j] += qd[j] * h
+    return events
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) both kernels once per process."""
+    global _WARM
+    if _WARM or not AVAILABLE:
+        return
+    n = 2
+    q, qd, qdd = np.zeros(n), np.array([0.1, -0.1]), np.ones(n)
+    stuck = np.zeros(n, dtype=bool)
+    hold, tf, net, new = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    coef = np.ones((6, n))
+    stick_slip_net_torque(qd, stuck, hold, coef, 50.0, np.ones(n), tf, net)
+    stick_slip_advance(q, qd, qdd, 5e-4, stuck, hold, tf, coef, np.ones(n), True, new)
+    _WARM = True
