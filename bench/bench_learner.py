@@ -58,15 +58,15 @@ import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 
-def make_stream(n: int, kind: str, seed: int = 0):
-    """Return inputs q, qd, qdd (n, 6) and torques tau (n, 6) at 1 kHz."""
-    rng = np.random.default_rng(seed)
+def make_stream(n: int, kind: str, seed: int = 0, start: int = 0):
+    """Return inputs q, qd, qdd (n, 6) and torques tau (n, 6) at 1 kHz from sample ``start``."""
+    rng = np.random.default_rng(seed if start == 0 else [seed, start])
     if kind == 'random':
         q = rng.uniform(-2, 2, (n, 6))
         qd = rng.uniform(-2, 2, (n, 6))
         qdd = rng.uniform(-5, 5, (n, 6))
     else:
-        t = np.arange(n)[:, None] * 1e-3
+        t = (start + np.arange(n))[:, None] * 1e-3
         w = np.linspace(0.5, 1.7, 6)[None, :]
         ph = np.arange(6)[None, :]
         q = np.sin(w * t + ph) + 0.3 * np.sin(2.7 * w * t)
@@ -124,6 +124,64 @@ def run(max_basis: int, checkpoints: list[int], reps: int, kind: str,
     return rows
 
 
+def stream(max_basis: int, n_samples: int, kind: str, options: dict,
+           chunk: int = 10_000) -> None:
+    """
+    One learner fed ``n_samples`` samples as a stream; per-tick cost printed per decade.
+
+    Samples at 1 kHz (``observe`` each), and every 10th sample a learner tick of 100 Hz:
+    ``predict`` of the next state and one ``tick()`` (as the closed loop does).  For every decade
+    of samples processed (10² .. n_samples] prints median / p99 / max of the tick alone and of
+    observe + predict + tick of that sample.  Data are generated in chunks (bounded memory).
+    """
+    model = pin.buildSampleModelManipulator()
+    prior = RigidBodyPrior(model, 'full')
+    q, qd, qdd, tau = make_stream(2000, kind)
+    learner = SogpLearner(6, prior, max_basis=max_basis, length_scale=2.0, amplitude=1.0,
+                          **options)
+    learner.fit_initial_hyperparameters(q[::4], qd[::4], qdd[::4], tau[::4], max_points=300)
+    gc.collect()
+    gc.freeze()
+    ticks = np.empty(n_samples // 10 + 1)
+    totals = np.empty(n_samples // 10 + 1)
+    at = np.empty(n_samples // 10 + 1, dtype=np.int64)
+    k = 0
+    clock = time.perf_counter
+    t_start = time.process_time()
+    for c0 in range(0, n_samples, chunk):
+        q, qd, qdd, tau = make_stream(min(chunk, n_samples - c0), kind, start=c0)
+        for i in range(q.shape[0]):
+            t0 = clock()
+            learner.observe(q[i], qd[i], qdd[i], tau[i])
+            if (c0 + i) % 10:
+                continue
+            learner.predict(q[i], qd[i], qdd[i])
+            t2 = clock()
+            learner.tick()
+            t3 = clock()
+            ticks[k], totals[k], at[k] = t3 - t2, t3 - t0, c0 + i + 1
+            k += 1
+    cpu = time.process_time() - t_start
+    ticks, totals, at = ticks[:k] * 1e6, totals[:k] * 1e6, at[:k]
+    print(f'stream of {n_samples} samples, M = {max_basis}, {options}: {cpu:.0f} s CPU '
+          f'({n_samples / cpu:.0f} samples per CPU s incl. the data generation); µs per tick')
+    hdr = (f"{'samples':>19} | {'ticks':>6} | {'tick p50 / p99 / max':>22} | "
+           f"{'obs+pred+tick p50 / p99 / max':>30}")
+    print(hdr)
+    print('-' * len(hdr))
+    lo = 100
+    while lo < n_samples:
+        hi = lo * 10
+        sel = (at > lo) & (at <= hi)
+        if sel.any():
+            a, b = ticks[sel], totals[sel]
+            print(f'{f"({lo}, {min(hi, n_samples)}]":>19} | {sel.sum():6d} | '
+                  f'{np.median(a):6.0f} / {np.percentile(a, 99):6.0f} / {a.max():6.0f} | '
+                  f'{np.median(b):8.0f} / {np.percentile(b, 99):8.0f} / {b.max():8.0f}',
+                  flush=True)
+        lo = hi
+
+
 def main() -> None:
     """Parse arguments, run and print the table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -139,6 +197,9 @@ def main() -> None:
                     help='checkpoints (samples processed); default 1e3 1e4 1e5 (--quick: 1e3 1e4)')
     ap.add_argument('--paths', nargs='*', choices=('compiled', 'numpy'), default=['compiled'],
                     help='SOGP implementations to time in this run (ratio printed for both)')
+    ap.add_argument('--stream', type=int, default=0, metavar='N',
+                    help='instead of the table: one learner per --max-basis fed N samples '
+                         '(e.g. 1000000), per-tick cost printed per decade of samples')
     args = ap.parse_args()
     options = {'replay_size': args.replay_size, 'rebuild_updates_per_tick': args.rebuild_updates,
                'swap_threshold': args.swap_threshold}
@@ -146,6 +207,13 @@ def main() -> None:
     if args.samples:
         checkpoints = sorted(args.samples)
     reps = 300 if args.quick else 1000
+    if args.stream:
+        print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
+        for mb in args.max_basis:
+            for path in args.paths:
+                stream(mb, args.stream, args.inputs, {**options, 'compiled': path == 'compiled'})
+        print(f'load average at end: {os.getloadavg()[0]:.1f}')
+        return
     threads = os.environ['OPENBLAS_NUM_THREADS']
     print(f'SogpLearner, 6 joints, 18 inputs, ARD kernel, inputs={args.inputs}, '
           f'OPENBLAS_NUM_THREADS={threads}; times in µs '
