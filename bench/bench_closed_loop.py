@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 from pathlib import Path
 import sys
 import tempfile
@@ -87,7 +88,7 @@ def run_once(learner: str, record: bool, duration: float) -> dict[str, float]:
 
 
 def main() -> None:
-    """Print the table (best of ``--repeat`` runs per configuration, by real-time factor)."""
+    """Print the table (best of ``--repeat`` runs per configuration, by CPU real-time factor)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=6.4, help='simulated s per run')
     ap.add_argument('--repeat', type=int, default=2, help='runs per configuration (best kept)')
@@ -101,15 +102,24 @@ def main() -> None:
     print(f'closed loop, {args.duration} simulated s per run, best of {args.repeat}')
     print(head)
     print('-' * len(head))
+    best: dict[tuple[str, bool], dict[str, float]] = {}
     for learner in args.learners.split(','):
         for record in {'both': (False, True), 'on': (True,), 'off': (False,)}[args.record]:
             rows = [run_once(learner, record, args.duration) for _ in range(args.repeat)]
-            r = max(rows, key=lambda x: x['x_real_time'])
+            r = max(rows, key=lambda x: x['x_cpu'])
+            best[learner, record] = r
             print(f"{learner:8} {'on' if record else 'off':6} {r['x_real_time']:6.2f}x "
                   f"{r['x_cpu']:6.2f}x "
                   f"{r['PlantComponent']:7.1f} {r['ControllerComponent']:7.1f} "
                   f"{r['LearnerComponent']:8.1f} {r['recording']:7.1f} {r['rest']:6.1f} "
                   f"{r['total']:7.1f}", flush=True)
+    for record in (True, False):
+        if ('sogp', record) in best and ('none', record) in best:
+            a, b = best['sogp', record]['x_cpu'], best['none', record]['x_cpu']
+            print(f"recording {'on' if record else 'off'}: invdyn run default (sogp) "
+                  f'{a:.2f}x real time in CPU time, --learner none {b:.2f}x (same run; '
+                  f'target >= 10x)')
+    print(f'load average: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
 
 
 if __name__ == '__main__':
