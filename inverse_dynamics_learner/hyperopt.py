@@ -151,8 +151,10 @@ class _Objective:
         upper: np.ndarray,
         weight: float,
         log_noise_ratio: float = -np.inf,
+        compiled: bool | None = None,
     ) -> None:
-        self.nlml = NLMLObjective(X, y, kernel_type, prior=prior, raise_on_failure=False)
+        self.nlml = NLMLObjective(X, y, kernel_type, prior=prior, raise_on_failure=False,
+                                  compiled=compiled)
         self.lower = lower
         self.upper = upper
         self.weight = weight
@@ -196,7 +198,9 @@ class HyperparameterAdapter:
     [:func:`default_log_bounds`]; ``prior_std`` std (scalar or (P+1,)) of a weak Gaussian prior on
     the log-parameters centred on the *initial* values [None = no prior]; ``bound_penalty``
     weight of the soft walls [100 per log-unit²]; ``min_noise_ratio`` ρ: relative noise floor
-    σ_n² ≥ ρ·θ1, a soft wall like the bounds, enforced on the accepted result [0 = none].
+    σ_n² ≥ ρ·θ1, a soft wall like the bounds, enforced on the accepted result [0 = none];
+    ``compiled``: the NLML + gradient of the ARD kernel in numba (True), numpy (False), numba if
+    importable (None, default), see :class:`~inverse_dynamics_learner.nlml.NLMLObjective`.
 
     Counters for diagnostics: ``n_steps``, ``n_evaluations``, ``n_runs``, ``n_accepted``,
     ``n_rejected``, ``last_status``, ``last_improvement`` (objective decrease of the last
@@ -221,8 +225,13 @@ class HyperparameterAdapter:
         prior_std: Any | None = None,
         bound_penalty: float = 100.0,
         min_noise_ratio: float = 0.0,
+        compiled: bool | None = None,
     ) -> None:
         """Validate the settings; no evaluation happens before the first :meth:`step`."""
+        if compiled is not None and not isinstance(compiled, bool | np.bool_):
+            raise ValueError(f'compiled must be True, False or None, got {compiled!r}')
+        #: NLML + gradient in numba (True), numpy (False) or numba if importable (None)
+        self.compiled = compiled
         if not isinstance(kernel, Kernel) or kernel.kernel_type not in KERNEL_TYPES:
             raise ValueError('kernel must be a SquaredExponential or ARDSquaredExponential')
         ln = float(log_noise) if np.isscalar(log_noise) else float('nan')
@@ -386,6 +395,7 @@ class HyperparameterAdapter:
             self._upper,
             self.bound_penalty,
             self._log_noise_ratio,
+            self.compiled,
         )
         ncg = NonlinearConjugateGradient(objective, self._log_params, **self._ncg_kwargs)
         ncg.step()  # initialise: the one evaluation of this step (objective at the start)

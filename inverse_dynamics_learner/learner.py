@@ -323,7 +323,8 @@ class SogpLearner:
 
     def _make_adapter(self, j: int, kernel: Kernel, noise: float) -> HyperparameterAdapter:
         return HyperparameterAdapter(
-            kernel, float(np.log(noise)), lambda j=j: self._buffer(j), **self.adapter_options
+            kernel, float(np.log(noise)), lambda j=j: self._buffer(j),
+            **{'compiled': self.gp.compiled, **self.adapter_options}
         )
 
     def gp_inputs(self, X: np.ndarray, scaling: InputScaling | None = None) -> np.ndarray:

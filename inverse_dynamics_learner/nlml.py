@@ -63,6 +63,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import lapack
 
+from . import sogp_kernels
 from .kernels import _sq_dists_unchecked, KERNEL_TYPES
 
 __all__ = [
@@ -142,6 +143,11 @@ class NLMLObjective:
     With ``raise_on_failure=False`` a non-positive-definite K gives ``(inf, nan…)`` instead of an
     exception (what an optimiser wants: it then backs off). ``n_evaluations`` counts calls;
     ``last_jitter`` is the absolute jitter used by the last call.
+
+    ``compiled`` (ARD only): True builds K_f and the gradient in the numba kernels of
+    :mod:`sogp_kernels` (one pass over the lower triangle each; the Cholesky and the inverse
+    stay LAPACK), False runs the numpy reference below, None (default) uses numba when it is
+    importable.  The two agree to rounding (≈ 1e-13 relative; ``test_nlml.py``).
     """
 
     def __init__(
@@ -153,8 +159,13 @@ class NLMLObjective:
         prior: LogNormalPrior | None = None,
         sq_dists: Any | None = None,
         raise_on_failure: bool = True,
+        compiled: bool | None = None,
     ) -> None:
         """Validate and cache the data set; see the class docstring for the arguments."""
+        if compiled is not None and not isinstance(compiled, bool | np.bool_):
+            raise ValueError(f'compiled must be True, False or None, got {compiled!r}')
+        if compiled and not sogp_kernels.AVAILABLE:
+            raise ValueError('compiled=True needs numba, which is not importable here')
         if not isinstance(kernel_type, str) or kernel_type not in KERNEL_TYPES:
             raise ValueError(
                 f'kernel_type must be one of {sorted(KERNEL_TYPES)}, got {kernel_type!r}'
@@ -202,6 +213,13 @@ class NLMLObjective:
             if sq_dists is not None:
                 raise ValueError("sq_dists is only supported for kernel_type 'se'")
             self._Xc2 = Xc * Xc
+        self.compiled = kernel_type == 'ard' and bool(
+            sogp_kernels.AVAILABLE if compiled is None else compiled)
+        if self.compiled:
+            sogp_kernels.warm_up()
+            self._Xc = np.ascontiguousarray(Xc)
+            self._Kf = np.empty((n, n))
+            self._e = np.empty(n * (n - 1) // 2)
         self.n_evaluations = 0
         self.last_jitter = 0.0
 
@@ -243,6 +261,8 @@ class NLMLObjective:
             )
         n = self.n
         diag = slice(None, None, n + 1)
+        if self.compiled:
+            return self._evaluate_compiled(theta, theta1, noise, diag)
         if self.kernel_type == 'se':
             S = self._D * (-theta[1])
         else:
@@ -283,6 +303,31 @@ class NLMLObjective:
             per_dim = m @ self._Xc2 - np.einsum('ij,ij->j', self._Xc, M @ self._Xc)
             g[1:-1] = -t2 * per_dim
         g[-1] = 0.5 * noise * tr_w
+        if not (np.isfinite(f) and np.isfinite(g).all()):
+            raise NotPositiveDefiniteError(
+                'NLML or its gradient is not finite (ill-conditioned K)'
+            )
+        return f, g
+
+    def _evaluate_compiled(self, theta: np.ndarray, theta1: float, noise: float,
+                           diag: slice) -> tuple[float, np.ndarray]:
+        """ARD `_evaluate` with K_f and the gradient sums in numba (same maths)."""
+        t2 = theta[1:-1]
+        Kf = self._Kf
+        e = self._e
+        sogp_kernels.ard_neg_sq_dists(self._Xc, t2, e)
+        np.exp(e, out=e)
+        sogp_kernels.ard_fill_kernel(e, theta1, Kf)
+        L, jitter = _cholesky_with_jitter(Kf, noise, theta1 + noise)
+        self.last_jitter = jitter
+        alpha, _ = lapack.dpotrs(L, self._y, lower=1)
+        Kinv, info = lapack.dpotri(L, lower=1)
+        if info != 0:
+            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
+        logdet_half = float(np.log(L.flat[diag]).sum())
+        f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * self.n * _LOG_2PI
+        g = np.empty(self.n_params)
+        sogp_kernels.ard_nlml_gradient(Kinv, alpha, Kf, self._Xc, t2, noise, g)
         if not (np.isfinite(f) and np.isfinite(g).all()):
             raise NotPositiveDefiniteError(
                 'NLML or its gradient is not finite (ill-conditioned K)'

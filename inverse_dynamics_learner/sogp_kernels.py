@@ -318,6 +318,70 @@ predict_one = _jit(_predict_one)
 _WARM = False
 
 
+@_jit
+def ard_neg_sq_dists(Xc: np.ndarray, t2: np.ndarray, out: np.ndarray) -> None:
+    """
+    Write −Σ_i θ2_i (x_ai − x_bi)² for the pairs a > b of rows of Xc (N, d) into ``out``.
+
+    ``out`` (N(N−1)/2,) holds the strict lower triangle row by row; the distances are summed
+    directly (no cancellation, so no clamping to <= 0 is needed).  The caller takes np.exp of
+    it (numpy's vectorised exp is ≈ 3× the scalar libm one) and `ard_fill_kernel` scatters.
+    """
+    n, d = Xc.shape
+    k = 0
+    for a in range(n):
+        for b in range(a):
+            s = 0.0
+            for i in range(d):
+                diff = Xc[a, i] - Xc[b, i]
+                s += t2[i] * diff * diff
+            out[k] = -s
+            k += 1
+
+
+@_jit
+def ard_fill_kernel(e: np.ndarray, theta1: float, out: np.ndarray) -> None:
+    """Fill ``out`` (N, N) with K_f = θ1·e (e: strict lower triangle, row by row), diag θ1."""
+    n = out.shape[0]
+    k = 0
+    for a in range(n):
+        out[a, a] = theta1
+        for b in range(a):
+            v = theta1 * e[k]
+            out[a, b] = v
+            out[b, a] = v
+            k += 1
+
+
+@_jit
+def ard_nlml_gradient(Kinv: np.ndarray, alpha: np.ndarray, Kf: np.ndarray, Xc: np.ndarray,
+                      t2: np.ndarray, noise: float, g: np.ndarray) -> None:
+    """
+    NLML gradient (d + 2,) of the ARD kernel from the lower triangle of K⁻¹ (N, N), α = K⁻¹y.
+
+    With W = K⁻¹ − ααᵀ and M = W∘K_f: g[0] = ½ ΣM (log θ1), g[1 + i] = −θ2_i Σ_{a>b} M_ab
+    (x_ai − x_bi)² (log θ2_i), g[-1] = ½ σ_n² tr W (log σ_n²); one pass over the lower triangle.
+    """
+    n, d = Xc.shape
+    s_m = 0.0
+    tr_w = 0.0
+    per = np.zeros(d)
+    for a in range(n):
+        w = Kinv[a, a] - alpha[a] * alpha[a]
+        tr_w += w
+        s_m += 0.5 * w * Kf[a, a]
+        for b in range(a):
+            m = (Kinv[a, b] - alpha[a] * alpha[b]) * Kf[a, b]
+            s_m += m
+            for i in range(d):
+                diff = Xc[a, i] - Xc[b, i]
+                per[i] += m * diff * diff
+    g[0] = s_m
+    for i in range(d):
+        g[1 + i] = -t2[i] * per[i]
+    g[d + 1] = 0.5 * noise * tr_w
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel once per process on a tiny problem."""
     global _WARM
@@ -348,4 +412,8 @@ def warm_up() -> None:
                1e-3, 2, 1e-6, 1e-12, 1e-6, False, k, ck, qk, stats, col)
     mean, var = np.zeros(n), np.zeros(n)
     predict_one(alpha, C, bv, amp, w, noise, X[0], True, False, k, mean, var)
+    Kf, e = np.zeros((4, 4)), np.zeros(6)
+    ard_neg_sq_dists(X, w[0], e)
+    ard_fill_kernel(e, 1.0, Kf)
+    ard_nlml_gradient(Kf, Y[:, 0].copy(), Kf, X, w[0], 0.1, np.zeros(d + 2))
     _WARM = True

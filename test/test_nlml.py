@@ -31,6 +31,7 @@
 
 from __future__ import annotations
 
+from inverse_dynamics_learner import sogp_kernels
 from inverse_dynamics_learner.kernels import pairwise_sq_dists
 from inverse_dynamics_learner.nlml import (
     LogNormalPrior,
@@ -165,3 +166,32 @@ def test_bad_prior_and_sq_dists_raise_value_error() -> None:
         NLMLObjective(X, y, 'se', sq_dists=np.zeros((5, 5)))
     with pytest.raises(ValueError, match='sq_dists'):
         NLMLObjective(X, y, 'ard', sq_dists=np.zeros((6, 6)))
+
+
+@pytest.mark.skipif(not sogp_kernels.AVAILABLE, reason='numba not importable')
+@pytest.mark.parametrize(('d', 'n', 'seed'), [(1, 7, 0), (18, 60, 1), (24, 85, 2)])
+def test_compiled_ard_matches_numpy_reference_and_dense_formula(d: int, n: int,
+                                                                 seed: int) -> None:
+    X, y, lp = _problem('ard', d, n, seed)
+    prior = LogNormalPrior(np.zeros(d + 2), 3.0)
+    fast = NLMLObjective(X, y, 'ard', prior=prior, compiled=True)
+    ref = NLMLObjective(X, y, 'ard', prior=prior, compiled=False)
+    assert fast.compiled and not ref.compiled
+    for k in range(5):  # the objective is re-evaluated on the same cached buffers
+        p = lp + 0.2 * k
+        (f1, g1), (f0, g0) = fast(p), ref(p)
+        assert f1 == pytest.approx(f0, rel=1e-10, abs=1e-12)
+        np.testing.assert_allclose(g1, g0, rtol=1e-9, atol=1e-10 * np.abs(g0).max())
+        f_dense = _dense_nlml(p, X, y, 'ard') + prior(p)[0]
+        assert f1 == pytest.approx(f_dense, rel=1e-10, abs=1e-10)
+    eps = 1e-6
+    g_fd = np.array([(fast(lp + eps * e)[0] - fast(lp - eps * e)[0]) / (2 * eps)
+                     for e in np.eye(d + 2)])
+    np.testing.assert_allclose(fast(lp)[1], g_fd, rtol=1e-5, atol=1e-6)
+
+
+def test_compiled_flag_is_validated() -> None:
+    X, y, _ = _problem('ard', 2, 5, 0)
+    with pytest.raises(ValueError, match='compiled'):
+        NLMLObjective(X, y, 'ard', compiled='yes')
+    assert not NLMLObjective(X, y, 'se', compiled=None).compiled  # SE: numpy only

@@ -135,7 +135,40 @@ def test_compiled_path_repairs_lost_definiteness_like_numpy(caplog):
 
 
 @needs_numba
+def _swap_learners(**variants) -> tuple[list[SogpLearner], tuple[np.ndarray, ...]]:
+    rng = np.random.default_rng(7)
+    n = 2
+    q = rng.uniform(-1, 1, (1200, n))
+    qd = rng.uniform(-1, 1, (1200, n))
+    qdd = rng.uniform(-1, 1, (1200, n))
+    tau = np.sin(2 * q) + 0.3 * qd + 0.05 * rng.normal(size=(1200, n))
+    ls = [SogpLearner(n, max_basis=15, replay_size=300, rebuild_updates_per_tick=7, **kw)
+          for kw in variants.values()]
+    for i in range(1200):
+        for learner in ls:
+            learner.observe(q[i], qd[i], qdd[i], tau[i])
+            learner.tick()
+    return ls, (q, qd, qdd)
+
+
+def test_learner_with_compiled_nlml_matches_numpy_nlml():
+    # the same compiled bank, the NLML + gradient of every optimiser step compiled or numpy
+    ls, (q, qd, qdd) = _swap_learners(ref={'adapter_options': {'compiled': False}},
+                                      fast={'adapter_options': {'compiled': True}})
+    assert ls[0].n_swaps.sum() >= 1
+    np.testing.assert_array_equal(ls[1].n_swaps, ls[0].n_swaps)
+    for k0, k1 in zip(ls[0].kernels, ls[1].kernels, strict=True):
+        # the ARD weights of irrelevant inputs (θ2 ≈ e⁻¹³) sit where the NLML is flat: there
+        # rounding moves them most, yet they change no prediction
+        np.testing.assert_allclose(k1.log_params, k0.log_params, rtol=0, atol=1e-3)
+    t0, _ = ls[0].predict(q[:50], qd[:50], qdd[:50])
+    t1, _ = ls[1].predict(q[:50], qd[:50], qdd[:50])
+    # rounding (≈ 1e-15 per evaluation) passes through 1200 NCG steps and line searches
+    np.testing.assert_allclose(t1, t0, rtol=0, atol=1e-6 * np.abs(t0).max())
+
+
 def test_learner_with_swaps_compiled_matches_numpy():
+    # bank kernels compiled vs numpy, the NLML on its numpy path in both (tested separately)
     rng = np.random.default_rng(7)
     n = 2
     q = rng.uniform(-1, 1, (1200, n))
@@ -143,7 +176,7 @@ def test_learner_with_swaps_compiled_matches_numpy():
     qdd = rng.uniform(-1, 1, (1200, n))
     tau = np.sin(2 * q) + 0.3 * qd + 0.05 * rng.normal(size=(1200, n))
     ls = [SogpLearner(n, max_basis=15, replay_size=300, rebuild_updates_per_tick=7,
-                      compiled=c) for c in (False, True)]
+                      compiled=c, adapter_options={'compiled': False}) for c in (False, True)]
     for i in range(1200):
         for learner in ls:
             learner.observe(q[i], qd[i], qdd[i], tau[i])
