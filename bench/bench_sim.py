@@ -136,6 +136,12 @@ def main() -> None:
         sim_w.reset(q, qd)
         world_us[world] = _best_us(lambda s=sim_w: s.step(tau), n)
         rows.append((f'plant step, {world} world', world_us[world]))
+        if world == 'realistic':  # the stick-slip substeps' Python reference, same scenario
+            sim_py = build_plant(cfg['puma_sim'], traj).simulator
+            sim_py._compiled = False
+            sim_py.reset(q, qd)
+            rows.append(('plant step, realistic, Python substeps',
+                         _best_us(lambda s=sim_py: s.step(tau), n)))
         plant_w = build_plant(cfg['puma_sim'], traj)
         msg = rm.float64_multiarray(tau)
         clock = {'t': 0}

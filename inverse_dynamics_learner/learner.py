@@ -333,7 +333,8 @@ class SogpLearner:
         if self.friction_features <= 0:
             return Z
         n = self.n_joints
-        return np.hstack([Z, np.tanh(X[:, n:2 * n] * (1.0 / self.friction_features))])
+        F = X[:, n:2 * n] * (1.0 / self.friction_features)
+        return np.concatenate((Z, np.tanh(F, out=F)), axis=1)  # = np.hstack, cheaper
 
     def _prior(self, X: np.ndarray) -> np.ndarray:
         m = np.asarray(self.prior(X), dtype=float)
