@@ -132,7 +132,8 @@ def stream(max_basis: int, n_samples: int, kind: str, options: dict,
     Samples at 1 kHz (``observe`` each), and every 10th sample a learner tick of 100 Hz:
     ``predict`` of the next state and one ``tick()`` (as the closed loop does).  For every decade
     of samples processed (10² .. n_samples] prints median / p99 / max of the tick alone and of
-    observe + predict + tick of that sample.  Data are generated in chunks (bounded memory).
+    observe + predict + tick of that sample, in wall time and in the thread's CPU time (which
+    excludes the time slices lost to other processes).  Data are generated in chunks.
     """
     model = pin.buildSampleModelManipulator()
     prior = RigidBodyPrior(model, 'full')
@@ -145,13 +146,15 @@ def stream(max_basis: int, n_samples: int, kind: str, options: dict,
     ticks = np.empty(n_samples // 10 + 1)
     totals = np.empty(n_samples // 10 + 1)
     at = np.empty(n_samples // 10 + 1, dtype=np.int64)
+    cpu = np.empty(n_samples // 10 + 1)
     k = 0
-    clock = time.perf_counter
+    clock, cpu_clock = time.perf_counter, time.thread_time_ns
     t_start = time.process_time()
     for c0 in range(0, n_samples, chunk):
         q, qd, qdd, tau = make_stream(min(chunk, n_samples - c0), kind, start=c0)
         for i in range(q.shape[0]):
             t0 = clock()
+            c0_ns = cpu_clock()
             learner.observe(q[i], qd[i], qdd[i], tau[i])
             if (c0 + i) % 10:
                 continue
@@ -159,14 +162,15 @@ def stream(max_basis: int, n_samples: int, kind: str, options: dict,
             t2 = clock()
             learner.tick()
             t3 = clock()
+            cpu[k] = cpu_clock() - c0_ns
             ticks[k], totals[k], at[k] = t3 - t2, t3 - t0, c0 + i + 1
             k += 1
-    cpu = time.process_time() - t_start
-    ticks, totals, at = ticks[:k] * 1e6, totals[:k] * 1e6, at[:k]
-    print(f'stream of {n_samples} samples, M = {max_basis}, {options}: {cpu:.0f} s CPU '
-          f'({n_samples / cpu:.0f} samples per CPU s incl. the data generation); µs per tick')
+    cpu_total = time.process_time() - t_start
+    ticks, totals, at, cpu = ticks[:k] * 1e6, totals[:k] * 1e6, at[:k], cpu[:k] * 1e-3
+    print(f'stream of {n_samples} samples, M = {max_basis}, {options}: {cpu_total:.0f} s CPU '
+          f'({n_samples / cpu_total:.0f} samples per CPU s incl. data generation); µs per tick')
     hdr = (f"{'samples':>19} | {'ticks':>6} | {'tick p50 / p99 / max':>22} | "
-           f"{'obs+pred+tick p50 / p99 / max':>30}")
+           f"{'obs+pred+tick p50 / p99 / max':>30} | {'same, thread CPU time':>30}")
     print(hdr)
     print('-' * len(hdr))
     lo = 100
@@ -174,10 +178,11 @@ def stream(max_basis: int, n_samples: int, kind: str, options: dict,
         hi = lo * 10
         sel = (at > lo) & (at <= hi)
         if sel.any():
-            a, b = ticks[sel], totals[sel]
+            a, b, c = ticks[sel], totals[sel], cpu[sel]
             print(f'{f"({lo}, {min(hi, n_samples)}]":>19} | {sel.sum():6d} | '
                   f'{np.median(a):6.0f} / {np.percentile(a, 99):6.0f} / {a.max():6.0f} | '
-                  f'{np.median(b):8.0f} / {np.percentile(b, 99):8.0f} / {b.max():8.0f}',
+                  f'{np.median(b):8.0f} / {np.percentile(b, 99):8.0f} / {b.max():8.0f} | '
+                  f'{np.median(c):8.0f} / {np.percentile(c, 99):8.0f} / {c.max():8.0f}',
                   flush=True)
         lo = hi
 
