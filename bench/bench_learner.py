@@ -79,13 +79,22 @@ def make_stream(n: int, kind: str, seed: int = 0, start: int = 0):
     return q, qd, qdd, tau
 
 
+#: thread CPU time (µs) of the calls timed last by `timed`, per call
+LAST_CPU: list[np.ndarray] = []
+
+
 def timed(fn, args_list) -> np.ndarray:
-    """Wall time (µs) of fn(*args) for each args in args_list."""
+    """Wall time (µs) of fn(*args) for each args in args_list (CPU times into LAST_CPU)."""
     out = np.empty(len(args_list))
+    cpu = np.empty(len(args_list))
+    clock, cpu_clock = time.perf_counter, time.thread_time_ns
     for i, a in enumerate(args_list):
-        t0 = time.perf_counter()
+        c0 = cpu_clock()
+        t0 = clock()
         fn(*a)
-        out[i] = time.perf_counter() - t0
+        out[i] = clock() - t0
+        cpu[i] = cpu_clock() - c0
+    LAST_CPU.append(cpu * 1e-3)
     return out * 1e6
 
 
@@ -114,13 +123,15 @@ def run(max_basis: int, checkpoints: list[int], reps: int, kind: str,
                 learner.tick()
             i += 1
         obs_args = [(q[j], qd[j], qdd[j], tau[j]) for j in range(i, i + reps)]
+        LAST_CPU.clear()
         t_obs = timed(learner.observe, obs_args)
         i += reps
         st_args = [(q[j], qd[j], qdd[j]) for j in range(i, i + reps)]
         t_mean = timed(learner.predict_mean, st_args)
         t_pred = timed(learner.predict, st_args)
         t_tick = timed(learner.tick, [()] * reps)
-        rows.append((max_basis, cp, t_obs, t_mean, t_pred, t_tick, learner))
+        cpu_total = LAST_CPU[0] + LAST_CPU[2] + LAST_CPU[3]  # observe + predict + tick
+        rows.append((max_basis, cp, t_obs, t_mean, t_pred, t_tick, learner, cpu_total))
     return rows
 
 
@@ -226,7 +237,8 @@ def main() -> None:
     print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
     cols = ('observe', 'predict mean', 'predict m+std', 'tick (1 seg)', 'obs+pred+tick')
     hdr = (f"{'path':>8} {'M':>4} {'samples':>8} {'BVs':>9} | "
-           + ' | '.join(f'{c:>13}' for c in cols) + f" | {'tick max':>8} | {'o+p+t max':>9}")
+           + ' | '.join(f'{c:>13}' for c in cols) + f" | {'tick max':>8} | {'o+p+t max':>9}"
+           + f" | {'o+p+t CPU p50/p99/max':>21}")
     print(hdr)
     print('-' * len(hdr))
     medians: dict[tuple[str, int, int], float] = {}
@@ -234,20 +246,26 @@ def main() -> None:
         for path in args.paths:
             opts = {**options, 'compiled': path == 'compiled'}
             rows = run(mb, checkpoints, reps, args.inputs, opts)
-            for m, cp, t_obs, t_mean, t_pred, t_tick, learner in rows:
+            for m, cp, t_obs, t_mean, t_pred, t_tick, learner, cpu in rows:
                 total = t_obs + t_pred + t_tick
                 medians[path, m, cp] = float(np.median(total))
+                medians['cpu', path, m, cp] = float(np.median(cpu))
                 sizes = learner.gp.basis_size
                 cells = [
                     f'{np.median(t):6.0f} /{np.percentile(t, 99):6.0f}'
                     for t in (t_obs, t_mean, t_pred, t_tick, total)
                 ]
                 print(f'{path:>8} {m:>4} {cp:>8} {sizes.min():>4}-{sizes.max():<4} | '
-                      + ' | '.join(cells) + f' | {t_tick.max():8.0f} | {total.max():9.0f}')
-    for (path, m, cp), med in medians.items():
-        if path == 'compiled' and ('numpy', m, cp) in medians:
+                      + ' | '.join(cells) + f' | {t_tick.max():8.0f} | {total.max():9.0f}'
+                      f' | {np.median(cpu):6.0f} /{np.percentile(cpu, 99):6.0f} /'
+                      f'{cpu.max():6.0f}')
+    for key, med in medians.items():
+        if key[0] == 'compiled' and ('numpy', *key[1:]) in medians:
+            m, cp = key[1:]
             print(f'M={m} samples={cp}: obs+pred+tick median numpy / compiled = '
-                  f"{medians['numpy', m, cp] / med:.1f}x")
+                  f"{medians['numpy', m, cp] / med:.1f}x (wall), "
+                  f"{medians['cpu', 'numpy', m, cp] / medians['cpu', 'compiled', m, cp]:.1f}x "
+                  f'(thread CPU)')
     print(f'load average at end: {os.getloadavg()[0]:.1f}')
 
 
