@@ -37,8 +37,12 @@ evaluation, including the rebuild when a run finishes), and the sum observe + pr
 Data: a 6-joint sum-of-sines trajectory of Pinocchio's sample manipulator with its full RNEA model
 as prior and a perturbed-model residual (friction-like terms) as the thing to learn.  Cost must be
 flat in samples processed.  ``--paths compiled numpy`` runs the numba kernels and the numpy
-reference path in the same run and prints the ratio of their obs+pred+tick medians.  Run:
-``python bench/bench_learner.py [--quick] [--inputs random] [--samples 1000 1000000]``.
+reference path in the same run and prints the ratio of their obs+pred+tick medians.  The last
+columns are the thread CPU time of observe + predict + tick (p50/p99/max), which excludes the
+time slices lost to other processes on a shared machine.  ``--stream N`` instead feeds one learner
+N samples (1 kHz observe, 100 Hz predict + tick) and prints the per-tick cost per decade of
+samples (flat in N).  Run: ``python bench/bench_learner.py [--quick] [--inputs random]
+[--samples 1000 1000000] [--stream 1000000]``.
 """
 
 from __future__ import annotations
