@@ -170,8 +170,9 @@ def test_bad_prior_and_sq_dists_raise_value_error() -> None:
 
 @pytest.mark.skipif(not sogp_kernels.AVAILABLE, reason='numba not importable')
 @pytest.mark.parametrize(('d', 'n', 'seed'), [(1, 7, 0), (18, 60, 1), (24, 85, 2)])
-def test_compiled_ard_matches_numpy_reference_and_dense_formula(d: int, n: int,
-                                                                 seed: int) -> None:
+def test_compiled_ard_matches_numpy_reference_and_dense_formula(
+    d: int, n: int, seed: int
+) -> None:
     X, y, lp = _problem('ard', d, n, seed)
     prior = LogNormalPrior(np.zeros(d + 2), 3.0)
     fast = NLMLObjective(X, y, 'ard', prior=prior, compiled=True)
