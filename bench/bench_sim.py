@@ -140,7 +140,7 @@ def main() -> None:
             sim_py = build_plant(cfg['puma_sim'], traj).simulator
             sim_py._compiled = False
             sim_py.reset(q, qd)
-            rows.append(('plant step, realistic, Python substeps',
+            rows.append(('plant step, realistic, Py substeps',
                          _best_us(lambda s=sim_py: s.step(tau), n)))
         plant_w = build_plant(cfg['puma_sim'], traj)
         msg = rm.float64_multiarray(tau)
