@@ -37,8 +37,12 @@ evaluation, including the rebuild when a run finishes), and the sum observe + pr
 Data: a 6-joint sum-of-sines trajectory of Pinocchio's sample manipulator with its full RNEA model
 as prior and a perturbed-model residual (friction-like terms) as the thing to learn.  Cost must be
 flat in samples processed.  ``--paths compiled numpy`` runs the numba kernels and the numpy
-reference path in the same run and prints the ratio of their obs+pred+tick medians.  Run:
-``python bench/bench_learner.py [--quick] [--inputs random] [--samples 1000 1000000]``.
+reference path in the same run and prints the ratio of their obs+pred+tick medians.  The last
+columns are the thread CPU time of observe + predict + tick (p50/p99/max), which excludes the
+time slices lost to other processes on a shared machine.  ``--stream N`` instead feeds one learner
+N samples (1 kHz observe, 100 Hz predict + tick) and prints the per-tick cost per decade of
+samples (flat in N).  Run: ``python bench/bench_learner.py [--quick] [--inputs random]
+[--samples 1000 1000000] [--stream 1000000]``.
 """
 
 from __future__ import annotations
@@ -58,15 +62,15 @@ import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 
-def make_stream(n: int, kind: str, seed: int = 0):
-    """Return inputs q, qd, qdd (n, 6) and torques tau (n, 6) at 1 kHz."""
-    rng = np.random.default_rng(seed)
+def make_stream(n: int, kind: str, seed: int = 0, start: int = 0):
+    """Return inputs q, qd, qdd (n, 6) and torques tau (n, 6) at 1 kHz from sample ``start``."""
+    rng = np.random.default_rng(seed if start == 0 else [seed, start])
     if kind == 'random':
         q = rng.uniform(-2, 2, (n, 6))
         qd = rng.uniform(-2, 2, (n, 6))
         qdd = rng.uniform(-5, 5, (n, 6))
     else:
-        t = np.arange(n)[:, None] * 1e-3
+        t = (start + np.arange(n))[:, None] * 1e-3
         w = np.linspace(0.5, 1.7, 6)[None, :]
         ph = np.arange(6)[None, :]
         q = np.sin(w * t + ph) + 0.3 * np.sin(2.7 * w * t)
@@ -79,13 +83,22 @@ def make_stream(n: int, kind: str, seed: int = 0):
     return q, qd, qdd, tau
 
 
+#: thread CPU time (µs) of the calls timed last by `timed`, per call
+LAST_CPU: list[np.ndarray] = []
+
+
 def timed(fn, args_list) -> np.ndarray:
-    """Wall time (µs) of fn(*args) for each args in args_list."""
+    """Wall time (µs) of fn(*args) for each args in args_list (CPU times into LAST_CPU)."""
     out = np.empty(len(args_list))
+    cpu = np.empty(len(args_list))
+    clock, cpu_clock = time.perf_counter, time.thread_time_ns
     for i, a in enumerate(args_list):
-        t0 = time.perf_counter()
+        c0 = cpu_clock()
+        t0 = clock()
         fn(*a)
-        out[i] = time.perf_counter() - t0
+        out[i] = clock() - t0
+        cpu[i] = cpu_clock() - c0
+    LAST_CPU.append(cpu * 1e-3)
     return out * 1e6
 
 
@@ -114,14 +127,79 @@ def run(max_basis: int, checkpoints: list[int], reps: int, kind: str,
                 learner.tick()
             i += 1
         obs_args = [(q[j], qd[j], qdd[j], tau[j]) for j in range(i, i + reps)]
+        LAST_CPU.clear()
         t_obs = timed(learner.observe, obs_args)
         i += reps
         st_args = [(q[j], qd[j], qdd[j]) for j in range(i, i + reps)]
         t_mean = timed(learner.predict_mean, st_args)
         t_pred = timed(learner.predict, st_args)
         t_tick = timed(learner.tick, [()] * reps)
-        rows.append((max_basis, cp, t_obs, t_mean, t_pred, t_tick, learner))
+        cpu_total = LAST_CPU[0] + LAST_CPU[2] + LAST_CPU[3]  # observe + predict + tick
+        rows.append((max_basis, cp, t_obs, t_mean, t_pred, t_tick, learner, cpu_total))
     return rows
+
+
+def stream(max_basis: int, n_samples: int, kind: str, options: dict,
+           chunk: int = 10_000) -> None:
+    """
+    One learner fed ``n_samples`` samples as a stream; per-tick cost printed per decade.
+
+    Samples at 1 kHz (``observe`` each), and every 10th sample a learner tick of 100 Hz:
+    ``predict`` of the next state and one ``tick()`` (as the closed loop does).  For every decade
+    of samples processed (10² .. n_samples] prints median / p99 / max of the tick alone and of
+    observe + predict + tick of that sample, in wall time and in the thread's CPU time (which
+    excludes the time slices lost to other processes).  Data are generated in chunks.
+    """
+    model = pin.buildSampleModelManipulator()
+    prior = RigidBodyPrior(model, 'full')
+    q, qd, qdd, tau = make_stream(2000, kind)
+    learner = SogpLearner(6, prior, max_basis=max_basis, length_scale=2.0, amplitude=1.0,
+                          **options)
+    learner.fit_initial_hyperparameters(q[::4], qd[::4], qdd[::4], tau[::4], max_points=300)
+    gc.collect()
+    gc.freeze()
+    ticks = np.empty(n_samples // 10 + 1)
+    totals = np.empty(n_samples // 10 + 1)
+    at = np.empty(n_samples // 10 + 1, dtype=np.int64)
+    cpu = np.empty(n_samples // 10 + 1)
+    k = 0
+    clock, cpu_clock = time.perf_counter, time.thread_time_ns
+    t_start = time.process_time()
+    for c0 in range(0, n_samples, chunk):
+        q, qd, qdd, tau = make_stream(min(chunk, n_samples - c0), kind, start=c0)
+        for i in range(q.shape[0]):
+            t0 = clock()
+            c0_ns = cpu_clock()
+            learner.observe(q[i], qd[i], qdd[i], tau[i])
+            if (c0 + i) % 10:
+                continue
+            learner.predict(q[i], qd[i], qdd[i])
+            t2 = clock()
+            learner.tick()
+            t3 = clock()
+            cpu[k] = cpu_clock() - c0_ns
+            ticks[k], totals[k], at[k] = t3 - t2, t3 - t0, c0 + i + 1
+            k += 1
+    cpu_total = time.process_time() - t_start
+    ticks, totals, at, cpu = ticks[:k] * 1e6, totals[:k] * 1e6, at[:k], cpu[:k] * 1e-3
+    print(f'stream of {n_samples} samples, M = {max_basis}, {options}: {cpu_total:.0f} s CPU '
+          f'({n_samples / cpu_total:.0f} samples per CPU s incl. data generation); µs per tick')
+    hdr = (f"{'samples':>19} | {'ticks':>6} | {'tick p50 / p99 / max':>22} | "
+           f"{'obs+pred+tick p50 / p99 / max':>30} | {'same, thread CPU time':>30}")
+    print(hdr)
+    print('-' * len(hdr))
+    lo = 100
+    while lo < n_samples:
+        hi = lo * 10
+        sel = (at > lo) & (at <= hi)
+        if sel.any():
+            a, b, c = ticks[sel], totals[sel], cpu[sel]
+            print(f'{f"({lo}, {min(hi, n_samples)}]":>19} | {sel.sum():6d} | '
+                  f'{np.median(a):6.0f} / {np.percentile(a, 99):6.0f} / {a.max():6.0f} | '
+                  f'{np.median(b):8.0f} / {np.percentile(b, 99):8.0f} / {b.max():8.0f} | '
+                  f'{np.median(c):8.0f} / {np.percentile(c, 99):8.0f} / {c.max():8.0f}',
+                  flush=True)
+        lo = hi
 
 
 def main() -> None:
@@ -139,6 +217,9 @@ def main() -> None:
                     help='checkpoints (samples processed); default 1e3 1e4 1e5 (--quick: 1e3 1e4)')
     ap.add_argument('--paths', nargs='*', choices=('compiled', 'numpy'), default=['compiled'],
                     help='SOGP implementations to time in this run (ratio printed for both)')
+    ap.add_argument('--stream', type=int, default=0, metavar='N',
+                    help='instead of the table: one learner per --max-basis fed N samples '
+                         '(e.g. 1000000), per-tick cost printed per decade of samples')
     args = ap.parse_args()
     options = {'replay_size': args.replay_size, 'rebuild_updates_per_tick': args.rebuild_updates,
                'swap_threshold': args.swap_threshold}
@@ -146,6 +227,13 @@ def main() -> None:
     if args.samples:
         checkpoints = sorted(args.samples)
     reps = 300 if args.quick else 1000
+    if args.stream:
+        print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
+        for mb in args.max_basis:
+            for path in args.paths:
+                stream(mb, args.stream, args.inputs, {**options, 'compiled': path == 'compiled'})
+        print(f'load average at end: {os.getloadavg()[0]:.1f}')
+        return
     threads = os.environ['OPENBLAS_NUM_THREADS']
     print(f'SogpLearner, 6 joints, 18 inputs, ARD kernel, inputs={args.inputs}, '
           f'OPENBLAS_NUM_THREADS={threads}; times in µs '
@@ -153,7 +241,8 @@ def main() -> None:
     print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
     cols = ('observe', 'predict mean', 'predict m+std', 'tick (1 seg)', 'obs+pred+tick')
     hdr = (f"{'path':>8} {'M':>4} {'samples':>8} {'BVs':>9} | "
-           + ' | '.join(f'{c:>13}' for c in cols) + f" | {'tick max':>8} | {'o+p+t max':>9}")
+           + ' | '.join(f'{c:>13}' for c in cols) + f" | {'tick max':>8} | {'o+p+t max':>9}"
+           + f" | {'o+p+t CPU p50/p99/max':>21}")
     print(hdr)
     print('-' * len(hdr))
     medians: dict[tuple[str, int, int], float] = {}
@@ -161,20 +250,26 @@ def main() -> None:
         for path in args.paths:
             opts = {**options, 'compiled': path == 'compiled'}
             rows = run(mb, checkpoints, reps, args.inputs, opts)
-            for m, cp, t_obs, t_mean, t_pred, t_tick, learner in rows:
+            for m, cp, t_obs, t_mean, t_pred, t_tick, learner, cpu in rows:
                 total = t_obs + t_pred + t_tick
                 medians[path, m, cp] = float(np.median(total))
+                medians['cpu', path, m, cp] = float(np.median(cpu))
                 sizes = learner.gp.basis_size
                 cells = [
                     f'{np.median(t):6.0f} /{np.percentile(t, 99):6.0f}'
                     for t in (t_obs, t_mean, t_pred, t_tick, total)
                 ]
                 print(f'{path:>8} {m:>4} {cp:>8} {sizes.min():>4}-{sizes.max():<4} | '
-                      + ' | '.join(cells) + f' | {t_tick.max():8.0f} | {total.max():9.0f}')
-    for (path, m, cp), med in medians.items():
-        if path == 'compiled' and ('numpy', m, cp) in medians:
+                      + ' | '.join(cells) + f' | {t_tick.max():8.0f} | {total.max():9.0f}'
+                      f' | {np.median(cpu):6.0f} /{np.percentile(cpu, 99):6.0f} /'
+                      f'{cpu.max():6.0f}')
+    for key, med in medians.items():
+        if key[0] == 'compiled' and ('numpy', *key[1:]) in medians:
+            m, cp = key[1:]
             print(f'M={m} samples={cp}: obs+pred+tick median numpy / compiled = '
-                  f"{medians['numpy', m, cp] / med:.1f}x")
+                  f"{medians['numpy', m, cp] / med:.1f}x (wall), "
+                  f"{medians['cpu', 'numpy', m, cp] / medians['cpu', 'compiled', m, cp]:.1f}x "
+                  f'(thread CPU)')
     print(f'load average at end: {os.getloadavg()[0]:.1f}')
 
 

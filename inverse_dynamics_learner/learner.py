@@ -323,7 +323,8 @@ class SogpLearner:
 
     def _make_adapter(self, j: int, kernel: Kernel, noise: float) -> HyperparameterAdapter:
         return HyperparameterAdapter(
-            kernel, float(np.log(noise)), lambda j=j: self._buffer(j), **self.adapter_options
+            kernel, float(np.log(noise)), lambda j=j: self._buffer(j),
+            **{'compiled': self.gp.compiled, **self.adapter_options}
         )
 
     def gp_inputs(self, X: np.ndarray, scaling: InputScaling | None = None) -> np.ndarray:
@@ -332,7 +333,8 @@ class SogpLearner:
         if self.friction_features <= 0:
             return Z
         n = self.n_joints
-        return np.hstack([Z, np.tanh(X[:, n:2 * n] * (1.0 / self.friction_features))])
+        F = X[:, n:2 * n] * (1.0 / self.friction_features)
+        return np.concatenate((Z, np.tanh(F, out=F)), axis=1)  # = np.hstack, cheaper
 
     def _prior(self, X: np.ndarray) -> np.ndarray:
         m = np.asarray(self.prior(X), dtype=float)
