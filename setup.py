@@ -65,6 +65,7 @@ setup(
             'puma_sim = sim_node.puma_sim_node:main',
             'controller = sim_node.controller_node:main',
             'learner = inverse_dynamics_learner.learner_node:main',
+            'graph = sim_node.graph_node:main',
         ],
     },
 )

@@ -40,8 +40,8 @@ diagnostics. Prints one table and, with ``--json``, the raw numbers.
 
 Run (ROS 2 Jazzy installed, colcon in this Python)::
 
-    python bench/bench_ros_graph.py [--seconds 10] [--warmup 10] [--no-record] [--wall-time]
-        [--json]
+    python bench/bench_ros_graph.py [--seconds 10] [--warmup 10] [--no-record] [--sim-time]
+        [--three-processes] [--json]
 """
 
 from __future__ import annotations
@@ -61,10 +61,13 @@ import ros_graph  # noqa: E402
 NOMINAL_HZ = {'/joint_states': 1000.0, '/effort_controller/commands': 1000.0,
               '/feedforward': 100.0, '/clock': 1000.0}
 SUMMARY = re.compile(r'stopped after (\d+) steps, (\d+) overruns \(max ([\d.]+) ms late\), '
-                     r'(\d+) skipped')
+                     r'(\d+) skipped(?:, (\d+) later than one period)?')
+COMMAND_PERIOD = re.compile(r'command period over (\d+) intervals: p50 ([\d.]+) ms, '
+                            r'p99 ([\d.]+) ms, max ([\d.]+) ms')
 
 
-def run(seconds: float, warmup: float, record: bool, sim_time: bool = True) -> dict:
+def run(seconds: float, warmup: float, record: bool, sim_time: bool = False,
+        single_process: bool = True) -> dict:
     """Run the launch graph once; return the probe's numbers and the plant's summary."""
     with tempfile.TemporaryDirectory(prefix='bench_ros_graph_') as tmp:
         graph = ros_graph.Graph(Path(tmp))
@@ -72,6 +75,7 @@ def run(seconds: float, warmup: float, record: bool, sim_time: bool = True) -> d
             proc = graph.start(['ros2', 'launch', ros_graph.PACKAGE, 'asterisk.launch.py',
                                 f'record:={"true" if record else "false"}',
                                 f'use_sim_time:={"true" if sim_time else "false"}',
+                                f'single_process:={"true" if single_process else "false"}',
                                 f'bag_dir:={Path(tmp) / "bag"}'], 'launch')
             graph.probe(1.0)  # until /feedforward flows
             time.sleep(warmup)
@@ -80,10 +84,18 @@ def run(seconds: float, warmup: float, record: bool, sim_time: bool = True) -> d
         finally:
             graph.close()
     match = SUMMARY.search(output)
-    plant = dict(zip(('steps', 'overruns', 'max_late_ms', 'skipped'),
-                     (int(match[1]), int(match[2]), float(match[3]), int(match[4])),
-                     strict=True)) if match else None
+    plant = dict(zip(('steps', 'overruns', 'max_late_ms', 'skipped', 'misses'),
+                     (int(match[1]), int(match[2]), float(match[3]), int(match[4]),
+                      int(match[5] or -1)), strict=True)) if match else None
+    period = COMMAND_PERIOD.search(output)
+    command_period = dict(zip(('intervals', 'p50_ms', 'p99_ms', 'max_ms'),
+                              (int(period[1]), *map(float, period.groups()[1:])),
+                              strict=True)) if period else None
+    diag = seen['diagnostics']
     return {'stats': seen['stats'], 'plant': plant, 'exit_code': code,
+            'command_period': command_period,
+            'learner_tick_us': {k: float(diag[f'update_time_{k}_us'])
+                                for k in ('p50', 'p99', 'max') if f'update_time_{k}_us' in diag},
             'traceback': 'Traceback' in output,
             'learner_mean_update_us': seen['diagnostics'].get('mean_update_time_us')}
 
@@ -95,17 +107,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--seconds', type=float, default=10.0, help='measuring window (s)')
     parser.add_argument('--warmup', type=float, default=10.0, help='wait before (s)')
     parser.add_argument('--no-record', action='store_true', help='launch with record:=false')
-    parser.add_argument('--wall-time', action='store_true',
-                        help='launch with use_sim_time:=false (no /clock subscriptions)')
+    parser.add_argument('--sim-time', action='store_true',
+                        help='launch with use_sim_time:=true (/clock subscriptions)')
+    parser.add_argument('--three-processes', action='store_true',
+                        help='launch with single_process:=false (puma_sim, learner, controller)')
     parser.add_argument('--json', action='store_true', help='also print the raw numbers')
     args = parser.parse_args(argv)
     why = ros_graph.missing()
     if why:
         print(f'bench_ros_graph: {why}', file=sys.stderr)
         return 1
-    result = run(args.seconds, args.warmup, not args.no_record, not args.wall_time)
-    print(f'launch graph, record={"off" if args.no_record else "on"}, '
-          f'use_sim_time={"false" if args.wall_time else "true"}, '
+    result = run(args.seconds, args.warmup, not args.no_record, args.sim_time,
+                 not args.three_processes)
+    print(f'launch graph, single_process={"false" if args.three_processes else "true"}, '
+          f'record={"off" if args.no_record else "on"}, '
+          f'use_sim_time={"true" if args.sim_time else "false"}, '
           f'{args.seconds:g} s window after {args.warmup:g} s warm-up')
     print(f'{"topic":30s} {"Hz":>8s} {"nominal":>8s} {"p50 ms":>7s} {"p99 ms":>7s} '
           f'{"max ms":>7s}')
@@ -121,9 +137,16 @@ def main(argv: list[str] | None = None) -> int:
         share = plant['overruns'] / max(plant['steps'], 1)
         print(f'puma_sim: {plant["steps"]} steps, {plant["overruns"]} deadline overruns '
               f'({100 * share:.1f} %), max {plant["max_late_ms"]:.2f} ms late, '
-              f'{plant["skipped"]} steps skipped')
+              f'{plant["skipped"]} steps skipped, {plant["misses"]} steps > 1 ms late')
     else:
         print('puma_sim: no summary line in the launch output')
+    cp = result['command_period']
+    if cp:
+        print(f'controller command period (wall, {cp["intervals"]} intervals): p50 '
+              f'{cp["p50_ms"]:.3f} ms, p99 {cp["p99_ms"]:.3f} ms, max {cp["max_ms"]:.1f} ms')
+    tick = result['learner_tick_us']
+    if tick:
+        print('learner tick (last 1000): ' + ', '.join(f'{k} {v:.0f} µs' for k, v in tick.items()))
     if result['learner_mean_update_us'] is not None:
         print(f'learner mean update: {float(result["learner_mean_update_us"]):.0f} µs')
     print(f'Ctrl-C: exit code {result["exit_code"]}, '

@@ -32,6 +32,7 @@ puma_sim:
     start_on_trajectory: true  # start at rest at the first point of the controller's desired trajectory (else at initial_position)
     initial_position: [0.0, 0.7853981633974483, -3.141592653589793, 0.0, 0.7853981633974483, 0.0]  # [rad] initial joint positions (at rest) when start_on_trajectory is false
     command_timeout: 0.05  # [s] apply zero torque when no command arrived for this long
+    loop_nice: -10  # nice value of the ROS node's 1 kHz plant thread (negative = more CPU share than other processes; needs CAP_SYS_NICE, else left unchanged with a warning); not used by invdyn
 controller:
   ros__parameters:
     joint_names: ["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6"]  # joint names

@@ -29,9 +29,13 @@
 """
 The ``learner`` ROS 2 node: a thin rclpy shell around :class:`LearnerComponent`.
 
-Subscribes ``/joint_states`` (sensor-data QoS) and ``/reference``; every 1/``update_rate_hz``
-(node clock, simulation time with ``use_sim_time``) calls ``LearnerComponent.update`` and
-publishes ``/feedforward`` and ``/learner/diagnostics``. Services: ``~/reset`` and
+Subscribes ``/joint_states`` (sensor-data QoS) and ``/reference`` as CDR bytes (rclpy's raw
+subscriptions): a 1 kHz joint state costs one append to a queue, and the queue is decoded and
+given to the component in one go at the next tick. The ticks follow the joint-state stamps
+(simulation time): when a stamp reaches the next multiple of 1/``update_rate_hz``, the node
+calls ``LearnerComponent.update`` at that time and publishes ``/feedforward`` and
+``/learner/diagnostics`` (as CDR bytes). No timer and no ``/clock`` subscription are needed
+(each was one more 1 kHz Python callback, issue 10). Services: ``~/reset`` and
 ``~/save_model`` (std_srvs/Trigger; writes ``save_path``), ``~/set_learning``
 (std_srvs/SetBool; sets the ``learning_enabled`` parameter, so both always agree).
 Parameters: the ``learner`` section of the params file (``LEARNER_SCHEMA``, declared with
@@ -42,7 +46,10 @@ All learning happens in the component; rclpy is imported only inside ``main``.
 
 from __future__ import annotations
 
+from collections import deque
 from pathlib import Path
+import struct
+import threading
 from typing import Any
 
 from inverse_dynamics_learner import learner_setup
@@ -52,6 +59,22 @@ from inverse_dynamics_learner.ros_logging import forward_logging
 
 PACKAGE = 'inverse_dynamics_learner'
 WRITABLE = ('learning_enabled', 'save_path')
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+TRAJECTORY = 'trajectory_msgs/msg/JointTrajectory'
+#: header.stamp of a CDR JointState: int32 sec, uint32 nanosec after the 4-byte encapsulation
+_STAMP = struct.Struct('<iI')
+#: at most this many joint states wait for the next tick (older ones are dropped)
+MAX_QUEUE = 2000
+
+
+def peek_stamp_ns(data: bytes) -> int | None:
+    """Return header.stamp (ns) of a little-endian CDR message with a header, None if odd."""
+    if len(data) < 12 or data[1] != 1:  # CDR_LE encapsulation
+        return None
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    if sec < 0 or nanosec >= 1_000_000_000:
+        return None
+    return sec * 1_000_000_000 + nanosec
 
 
 def default_urdf() -> Path:
@@ -68,8 +91,13 @@ def default_urdf() -> Path:
 
 
 def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
-              parameter_type: Any) -> Any:
-    """Build the learner node; the rclpy pieces are passed in so that this module stays lazy."""
+              parameter_type: Any, subscribe: bool = True) -> Any:
+    """
+    Build the learner node; the rclpy pieces are passed in so that this module stays lazy.
+
+    ``subscribe=False`` (the one-process ``graph``) creates no subscriptions: the caller gives
+    the messages to :meth:`tick` itself (services and parameters work the same).
+    """
 
     class LearnerNode(rclpy_node):
         """Move messages between ROS and the learner component; serve reset/save/learning."""
@@ -83,18 +111,25 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
             self.params = ra.read_parameters(self, LEARNER_SCHEMA)
             prior = learner_setup.urdf_prior(self.params, default_urdf())
             self.component = learner_setup.build_learner_component(self.params, prior)
+            # the executor thread (services, parameters) and the graph's learner thread
+            self.lock = threading.Lock()
+            self.queue: deque[bytes] = deque(maxlen=MAX_QUEUE)
+            self.period_ns = self.component.period_ns
+            self.next_tick_ns: int | None = None
+            self.undecodable = 0
             t = self.types
-            self.create_subscription(t['sensor_msgs/msg/JointState'], '/joint_states',
-                                     self._on_joint_state, qos_sensor)
-            self.create_subscription(t['trajectory_msgs/msg/JointTrajectory'], '/reference',
-                                     self._on_reference, 10)
+            if subscribe:
+                self.create_subscription(t[JOINT_STATE], '/joint_states',
+                                         self._on_joint_state, ra.deeper(qos_sensor, 100),
+                                         raw=True)
+                self.create_subscription(t[TRAJECTORY], '/reference', self._on_reference, 10,
+                                         raw=True)
             self.pubs = {
                 '/feedforward': self.create_publisher(
                     t['trajectory_msgs/msg/JointTrajectory'], '/feedforward', 10),
                 '/learner/diagnostics': self.create_publisher(
                     t['diagnostic_msgs/msg/DiagnosticArray'], '/learner/diagnostics', 10),
             }
-            self.create_timer(1.0 / self.params['update_rate_hz'], self._on_tick)
             self.create_service(srv.Trigger, '~/reset', self._reset)
             self.create_service(srv.Trigger, '~/save_model', self._save_model)
             self.create_service(srv.SetBool, '~/set_learning', self._set_learning)
@@ -104,21 +139,62 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
                 f"at {self.params['update_rate_hz']:g} Hz"
                 + (f", from {self.params['model_path']}" if self.params['model_path'] else ''))
 
-        def _on_joint_state(self, msg: Any) -> None:
-            self.component.receive('/joint_states',
-                                   ra.to_rosbags(msg, 'sensor_msgs/msg/JointState'))
+        def _decode(self, data: bytes, typename: str) -> Any:
+            try:
+                return ra.from_serialized(data, typename)
+            except ValueError as err:
+                self.undecodable += 1
+                self.get_logger().warning(f'undecodable {typename}: {err}',
+                                          throttle_duration_sec=5.0)
+                return None
 
-        def _on_reference(self, msg: Any) -> None:
-            self.component.receive('/reference',
-                                   ra.to_rosbags(msg, 'trajectory_msgs/msg/JointTrajectory'))
+        def _on_joint_state(self, data: bytes) -> None:
+            # Queue the bytes; decode them at the tick. A stamp that reaches the next tick
+            # time runs the tick (the stamps are the plant's simulation time).
+            self.queue.append(data)
+            stamp = peek_stamp_ns(data)
+            if stamp is None:
+                return  # decoded (and rejected with its reason) at the next tick
+            if self.next_tick_ns is None:
+                self.next_tick_ns = stamp - stamp % self.period_ns + self.period_ns
+            elif stamp >= self.next_tick_ns:
+                now = stamp - stamp % self.period_ns
+                self.next_tick_ns = now + self.period_ns
+                self.tick(now, self._drain())
 
-        def _on_tick(self) -> None:
-            for topic, msg in self.component.update(self.get_clock().now().nanoseconds):
-                if not ra.publish_while_ok(self, self.pubs[topic], ra.to_rclpy(msg, self.types)):
-                    return  # shutting down (Ctrl-C)
+        def _drain(self) -> list[tuple[str, Any]]:
+            queue, msgs = self.queue, []
+            while queue:
+                msg = self._decode(queue.popleft(), JOINT_STATE)
+                if msg is not None:
+                    msgs.append(('/joint_states', msg))
+            return msgs
+
+        def _on_reference(self, data: bytes) -> None:
+            msg = self._decode(data, TRAJECTORY)
+            if msg is not None:
+                with self.lock:
+                    self.component.receive('/reference', msg)
+
+        def tick(self, now_ns: int, messages: list[tuple[str, Any]]) -> list[tuple[str, Any]]:
+            """
+            Give ``messages`` (topic, rosbags message) to the component, run its update.
+
+            Publishes /feedforward and /learner/diagnostics (CDR) and returns them.
+            """
+            with self.lock:
+                receive = self.component.receive
+                for topic, msg in messages:
+                    receive(topic, msg)
+                produced = self.component.update(now_ns)
+            for topic, msg in produced:
+                if not ra.publish_while_ok(self, self.pubs[topic], ra.serialized(msg)):
+                    break  # shutting down (Ctrl-C)
+            return produced
 
         def _reset(self, request: Any, response: Any) -> Any:
-            self.component.reset()
+            with self.lock:
+                self.component.reset()
             response.success, response.message = True, 'learned model cleared'
             return response
 
@@ -126,7 +202,8 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
             from inverse_dynamics_learner.model_io import save_learner
 
             try:
-                path = save_learner(self.component.learner, self.params['save_path'])
+                with self.lock:
+                    path = save_learner(self.component.learner, self.params['save_path'])
                 response.success, response.message = True, str(Path(path).resolve())
             except (OSError, ValueError) as err:
                 response.success, response.message = False, f'not saved: {err}'
@@ -157,7 +234,8 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
                 changes[p.name] = value
             self.params.update(changes)
             if 'learning_enabled' in changes:
-                self.component.set_learning(changes['learning_enabled'])
+                with self.lock:
+                    self.component.set_learning(changes['learning_enabled'])
             return set_result(successful=True)
 
     return LearnerNode()

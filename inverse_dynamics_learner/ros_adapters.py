@@ -70,19 +70,22 @@ import threading
 from typing import Any
 
 from inverse_dynamics_learner.params import ConfigError, ParamSchema, ParamSpec
-from inverse_dynamics_learner.ros_messages import TYPESTORE
+from inverse_dynamics_learner.ros_messages import deserialize, serialize_cdr, TYPESTORE
 import numpy as np
 from rosbags.typesys.store import Nodetype
 
 __all__ = [
     'ADAPTER_TYPES',
     'declare_parameters',
+    'deeper',
     'import_message_types',
     'message_closure',
     'parameter_descriptor',
     'pin_blas_threads',
     'publish_while_ok',
     'read_parameters',
+    'from_serialized',
+    'serialized',
     'run_node',
     'to_rclpy',
     'to_rosbags',
@@ -458,13 +461,55 @@ def publish_while_ok(node: Any, publisher: Any, msg: Any) -> bool:
         raise
 
 
+def deeper(qos: Any, depth: int) -> Any:
+    """
+    Return a copy of the QoS profile ``qos`` with history depth ``depth`` (``qos`` if it has none).
+
+    The sensor-data profile keeps 5 messages: a subscriber that is busy for a few ms (a learner
+    tick) would lose 1 kHz joint states that a deeper queue keeps.
+    """
+    import copy
+
+    if not hasattr(qos, 'depth'):
+        return qos
+    out = copy.copy(qos)
+    out.depth = int(depth)
+    return out
+
+
+def serialized(msg: Any) -> bytes:
+    """
+    Return the CDR bytes (with encapsulation header) of a rosbags message, as rmw sends them.
+
+    An rclpy publisher publishes ``bytes`` as they are (``publish_raw``), so a node can send the
+    components' rosbags messages without :func:`to_rclpy`'s field-by-field copy and rclpy's
+    Python-to-C conversion; the fast CDR writers of ``ros_messages`` make it a few µs per
+    1 kHz message. Subscribers (rclpy, C++, ``ros2 bag``) receive the same message.
+    """
+    typename = getattr(msg, '__msgtype__', None)
+    if typename is None:
+        raise ValueError(f'msg must be a rosbags message object, got {type(msg).__name__}')
+    return bytes(serialize_cdr(msg, typename))
+
+
+def from_serialized(data: bytes, typename: str) -> Any:
+    """
+    Deserialise the bytes of a raw rclpy subscription (``raw=True``) into the rosbags class.
+
+    Undecodable bytes raise :class:`~.ros_messages.MessageError` (reason ``decode``), which the
+    components count like any other malformed message.
+    """
+    return deserialize(data, typename)
+
+
 def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
              startup_errors: tuple[type[BaseException], ...] = (ValueError,)) -> int:
     """
-    Run one rclpy node until shutdown, the Jazzy way; return the process exit code.
+    Run one rclpy node (or several in one process) until shutdown; return the exit code.
 
     Pins the BLAS pools to one thread (:func:`pin_blas_threads`), then ``build()`` creates the
-    node after ``rclpy.init(args)``. A params file that rcl refuses (e.g. a list mixing
+    node, or a list of nodes that share one executor (the one-process ``graph``; destroyed in
+    that order), after ``rclpy.init(args)``. A params file that rcl refuses (e.g. a list mixing
     integers and floats) or a ``startup_errors`` exception (invalid parameters:
     ``ConfigError`` is a ValueError) is logged as fatal under ``name`` and gives 1; otherwise
     the node spins until Ctrl-C or an external shutdown, is destroyed and 0 is returned. An
@@ -485,25 +530,29 @@ def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
             'A list must not mix integers and floats (write 110.0, not 110).')
         return 1
     try:
-        node = build()
+        built = build()
     except startup_errors as err:
         rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
         rclpy.try_shutdown()
         return 1
+    nodes = list(built) if isinstance(built, (list, tuple)) else [built]
     try:
-        _spin_until_shutdown(node)
+        _spin_until_shutdown(nodes)
     except KeyboardInterrupt:  # a further Ctrl-C right at the end of the clean-up
         pass
     return 0
 
 
-def _spin_until_shutdown(node: Any) -> None:
-    """Spin ``node`` until Ctrl-C or shutdown, then destroy it and shut rclpy down."""
+def _spin_until_shutdown(nodes: list[Any]) -> None:
+    """Spin ``nodes`` until Ctrl-C or shutdown, then destroy them and shut rclpy down."""
     import rclpy
     import rclpy.executors
 
+    executor = rclpy.executors.SingleThreadedExecutor()
+    for node in nodes:
+        executor.add_node(node)
     try:
-        rclpy.spin(node)
+        executor.spin()
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     except Exception:
@@ -516,7 +565,9 @@ def _spin_until_shutdown(node: Any) -> None:
         # another SIGINT: ignore it while cleaning up (launch escalates to SIGTERM if needed).
         previous = _ignore_sigint()
         try:
-            node.destroy_node()
+            for node in nodes:
+                node.destroy_node()
+            executor.shutdown(timeout_sec=1.0)
             rclpy.try_shutdown()
         finally:
             _restore_sigint(previous)

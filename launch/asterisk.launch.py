@@ -38,11 +38,17 @@ Usage::
 
 Launch arguments:
 
+* ``single_process``: ``true`` (default) runs the three nodes in one process (the ``graph``
+  executable: the plant, the controller and the learner call each other directly and still
+  publish every topic; see ``sim_node/graph_node.py``), which holds the nominal 1 kHz on a
+  2-core machine; ``false`` runs ``puma_sim``, ``learner`` and ``controller`` as three processes
+  that talk over DDS only (e.g. to replace one of them by your own node).
 * ``params_file``: ROS 2 parameters YAML read by all three nodes (default: the package's
   ``config/asterisk.yaml``, the same file ``invdyn run`` reads).
-* ``use_sim_time``: ``true`` (default) makes the learner and the controller follow ``/clock``,
-  which ``puma_sim`` publishes from the simulated plant. ``puma_sim`` itself always runs on
-  wall time: it is the clock's source and must not subscribe to its own 1 kHz ``/clock``.
+* ``use_sim_time``: ``false`` (default). The learner and the controller take their time from
+  the ``/joint_states`` stamps (simulation time) in any case; ``true`` makes their ROS clocks
+  (log times) follow ``/clock`` too, at the cost of a 1 kHz ``/clock`` subscription each
+  (``single_process:=false`` only). ``puma_sim`` is the clock's source and never follows it.
 * ``record``: ``true`` (default) runs ``ros2 bag record -s mcap -a --use-sim-time -o
   <bag_dir>``: the bag's log times are simulation time, like the stamps and like the logs of
   ``invdyn run``, so ``invdyn replay`` of a launch bag sees the same timing as of a runner log.
@@ -53,7 +59,7 @@ Launch arguments:
 import time
 
 from launch.actions import DeclareLaunchArgument, ExecuteProcess
-from launch.conditions import IfCondition
+from launch.conditions import IfCondition, UnlessCondition
 from launch.launch_description import LaunchDescription
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
@@ -69,12 +75,16 @@ SINGLE_THREAD_BLAS = dict.fromkeys(
 
 def generate_launch_description() -> LaunchDescription:
     """
-    Return the launch description: four arguments, three nodes and the optional recorder.
+    Return the launch description: five arguments, the nodes and the optional recorder.
+
+    The nodes are the one-process ``graph`` (``single_process:=true``) or the three
+    executables.
 
     Each node is named like its executable, so the ``<node>: ros__parameters`` sections of the
     params file (``puma_sim``, ``learner``, ``controller``) and the service names
     (``/learner/save_model``...) match.
     """
+    single_process = LaunchConfiguration('single_process')
     params_file = LaunchConfiguration('params_file')
     use_sim_time = LaunchConfiguration('use_sim_time')
     record = LaunchConfiguration('record')
@@ -82,13 +92,16 @@ def generate_launch_description() -> LaunchDescription:
 
     arguments = [
         DeclareLaunchArgument(
+            'single_process', default_value='true', choices=['true', 'false'],
+            description='Run the three nodes in one process (graph executable)'),
+        DeclareLaunchArgument(
             'params_file',
             default_value=PathJoinSubstitution(
                 [FindPackageShare(PACKAGE), 'config', 'asterisk.yaml']),
             description='ROS 2 parameters YAML for puma_sim, learner and controller'),
         DeclareLaunchArgument(
-            'use_sim_time', default_value='true', choices=['true', 'false'],
-            description='Follow the simulated /clock published by puma_sim'),
+            'use_sim_time', default_value='false', choices=['true', 'false'],
+            description='ROS clocks of learner and controller follow /clock (three processes)'),
         DeclareLaunchArgument(
             'record', default_value='true', choices=['true', 'false'],
             description='Record all topics with ros2 bag record -s mcap'),
@@ -97,6 +110,14 @@ def generate_launch_description() -> LaunchDescription:
             description='Output directory of the MCAP recording (must not exist)'),
     ]
     sim_time = {'use_sim_time': ParameterValue(use_sim_time, value_type=bool)}
+    graph = Node(
+        package=PACKAGE,
+        executable='graph',  # no name=: it would rename all three nodes of the process
+        output='screen',
+        parameters=[params_file],
+        additional_env=SINGLE_THREAD_BLAS,
+        condition=IfCondition(single_process),
+    )
     nodes = [
         Node(
             package=PACKAGE,
@@ -106,6 +127,7 @@ def generate_launch_description() -> LaunchDescription:
             parameters=[params_file,
                         {'use_sim_time': False} if executable == 'puma_sim' else sim_time],
             additional_env=SINGLE_THREAD_BLAS,
+            condition=UnlessCondition(single_process),
         )
         for executable in EXECUTABLES
     ]
@@ -115,4 +137,4 @@ def generate_launch_description() -> LaunchDescription:
         output='screen',
         condition=IfCondition(record),
     )
-    return LaunchDescription(arguments + nodes + [recorder])
+    return LaunchDescription(arguments + [graph] + nodes + [recorder])

@@ -29,15 +29,18 @@
 """
 The ``controller`` ROS 2 node: a thin rclpy shell around :class:`ControllerComponent`.
 
-A timer at ``rate_hz`` (1 kHz, node clock: simulation time with ``use_sim_time``) calls
-``ControllerComponent.update`` on the control grid and publishes ``/reference`` (every
-1/``reference_rate_hz``) and ``/effort_controller/commands``; ``/joint_states`` (sensor-data
-QoS) and ``/feedforward`` go to the component, which applies PD + feedforward and falls back to
-the feedback part alone, with a warning, when no feedforward is available for the step. If the
-timer misses grid points (a late executor), the missed points are run in order, so no
-``/reference`` is skipped. Parameters: the ``controller`` section (``CONTROLLER_SCHEMA``),
-declared with descriptors and validated (exit code 1 on a bad value). rclpy is imported only in
-``main``.
+The controller is driven by ``/joint_states`` (sensor-data QoS): each accepted joint state
+runs ``ControllerComponent.update`` at the control-grid time of its stamp (simulation time,
+the plant's measurement time) and publishes ``/effort_controller/commands`` (and every
+1/``reference_rate_hz`` ``/reference``). There is no timer and no ``/clock`` subscription: at
+1 kHz each of those was one more Python executor callback per step, and the controller could
+not keep up (issue 10). If joint states were lost (best-effort QoS), the missed grid points are
+run in order, so no ``/reference`` is skipped. ``/feedforward`` goes to the component, which
+applies PD + feedforward and falls back to the feedback part alone, with a warning, when no
+feedforward is available for the step. Messages are sent and received as CDR bytes (rclpy's
+raw publish/subscribe, decoded and encoded by ``ros_messages``), not converted field by field.
+Parameters: the ``controller`` section (``CONTROLLER_SCHEMA``), declared with descriptors and
+validated (exit code 1 on a bad value). rclpy is imported only in ``main``.
 """
 
 from __future__ import annotations
@@ -46,15 +49,27 @@ from typing import Any
 
 from inverse_dynamics_learner import ros_adapters as ra
 from inverse_dynamics_learner.ros_logging import forward_logging
-from sim_node.node_setup import build_controller_component
+from inverse_dynamics_learner.ros_messages import time_to_ns
+from sim_node.node_setup import build_controller_component, PeriodStats
 from sim_node.scenario import CONTROLLER_SCHEMA
 
 #: At most this many missed control steps are caught up at once (older ones are dropped).
 MAX_CATCH_UP = 100
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+TRAJECTORY = 'trajectory_msgs/msg/JointTrajectory'
+COMMAND = 'std_msgs/msg/Float64MultiArray'
 
 
-def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
-    """Build the controller node from the rclpy pieces passed in (keeps this module lazy)."""
+def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
+              subscribe: bool = True, feedforward: Any = None) -> Any:
+    """
+    Build the controller node from the rclpy pieces passed in (keeps this module lazy).
+
+    ``subscribe=False`` (the one-process ``graph``) creates no ``/joint_states``
+    subscription: the caller feeds the component and calls :meth:`control_until` itself.
+    ``feedforward`` (with ``subscribe=False``): a deque that received ``/feedforward``
+    messages are appended to (for the caller's thread), instead of no subscription at all.
+    """
 
     class ControllerNode(rclpy_node):
         """Move messages between ROS and the controller component on the control grid."""
@@ -69,50 +84,95 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
             self.component = build_controller_component(self.params)
             self.period_ns = self.component.period_ns
             self.last_ns: int | None = None
+            self.command_period = PeriodStats()
+            self.undecodable = 0
             t = self.types
-            self.create_subscription(t['sensor_msgs/msg/JointState'], '/joint_states',
-                                     self._on_joint_state, qos_sensor)
-            self.create_subscription(t['trajectory_msgs/msg/JointTrajectory'], '/feedforward',
-                                     self._on_feedforward, 10)
+            if subscribe:
+                self.create_subscription(t[JOINT_STATE], '/joint_states',
+                                         self._on_joint_state, ra.deeper(qos_sensor, 20),
+                                         raw=True)
+            if subscribe or feedforward is not None:
+                self.create_subscription(t[TRAJECTORY], '/feedforward',
+                                         self._on_feedforward, 10, raw=True)
             self.pubs = {
-                '/reference': self.create_publisher(
-                    t['trajectory_msgs/msg/JointTrajectory'], '/reference', 10),
+                '/reference': self.create_publisher(t[TRAJECTORY], '/reference', 10),
                 '/effort_controller/commands': self.create_publisher(
-                    t['std_msgs/msg/Float64MultiArray'], '/effort_controller/commands', 10),
+                    t[COMMAND], '/effort_controller/commands', 10),
             }
-            self.create_timer(1.0 / self.params['rate_hz'], self._on_tick)
             self.get_logger().info(
                 f"control '{self.params['control']}' on trajectory "
-                f"'{self.params['trajectory']}' at {self.params['rate_hz']:g} Hz")
+                f"'{self.params['trajectory']}' at {self.params['rate_hz']:g} Hz, "
+                'driven by /joint_states')
 
-        def _on_joint_state(self, msg: Any) -> None:
-            self.component.receive('/joint_states',
-                                   ra.to_rosbags(msg, 'sensor_msgs/msg/JointState'))
+        def _decode(self, data: bytes, typename: str) -> Any:
+            try:
+                return ra.from_serialized(data, typename)
+            except ValueError as err:
+                self.undecodable += 1
+                self.get_logger().warning(f'undecodable {typename}: {err}',
+                                          throttle_duration_sec=5.0)
+                return None
 
-        def _on_feedforward(self, msg: Any) -> None:
-            self.component.receive('/feedforward',
-                                   ra.to_rosbags(msg, 'trajectory_msgs/msg/JointTrajectory'))
+        def _on_joint_state(self, data: bytes) -> None:
+            msg = self._decode(data, JOINT_STATE)
+            if msg is None:
+                return
+            comp = self.component
+            rejected = sum(comp.rejected.values())
+            comp.receive('/joint_states', msg)
+            if sum(comp.rejected.values()) != rejected:
+                return  # a rejected joint state does not advance the control time
+            stamp = time_to_ns(msg.header.stamp)
+            self.control_until(stamp - stamp % self.period_ns)
 
-        def _on_tick(self) -> None:
-            now = self.get_clock().now().nanoseconds
-            grid = now - now % self.period_ns
+        def _on_feedforward(self, data: bytes) -> None:
+            msg = self._decode(data, TRAJECTORY)
+            if msg is None:
+                return
+            if feedforward is not None:
+                feedforward.append(msg)  # the graph's plant thread gives it to the component
+            else:
+                self.component.receive('/feedforward', msg)
+
+        def control_until(self, grid: int) -> list[tuple[str, Any]]:
+            """
+            Run the control steps up to grid time ``grid`` (ns) and publish what they produce.
+
+            Missed grid points since the last step are run in order (at most MAX_CATCH_UP);
+            a grid time not after the last one does nothing. Returns the messages produced.
+            """
+            if self.last_ns is not None and grid <= self.last_ns:
+                return []
             first = grid if self.last_ns is None else self.last_ns + self.period_ns
             first = max(first, grid - (MAX_CATCH_UP - 1) * self.period_ns)
+            self.last_ns = grid
+            produced: list[tuple[str, Any]] = []
             for t_ns in range(first, grid + 1, self.period_ns):
                 try:
-                    produced = self.component.update(t_ns)
+                    out = self.component.update(t_ns)
                 except ValueError as err:
                     # A torque that is not finite is never sent; without commands puma_sim
                     # applies zero torque after its timeout. The node keeps running.
                     self.get_logger().error(f'no command at t = {t_ns * 1e-9:.3f} s: {err}',
                                             throttle_duration_sec=1.0)
                     continue
-                for topic, msg in produced:
-                    if not ra.publish_while_ok(self, self.pubs[topic],
-                                               ra.to_rclpy(msg, self.types)):
-                        return  # shutting down (Ctrl-C)
-            if first <= grid:
-                self.last_ns = grid
+                if not self.publish(out):
+                    break  # shutting down (Ctrl-C)
+                produced.extend(out)
+            return produced
+
+        def publish(self, produced: list[tuple[str, Any]]) -> bool:
+            """Publish (topic, rosbags message) pairs as CDR; False once the context is gone."""
+            for topic, msg in produced:
+                if topic == '/effort_controller/commands':
+                    self.command_period.tick()
+                if not ra.publish_while_ok(self, self.pubs[topic], ra.serialized(msg)):
+                    return False
+            return True
+
+        def destroy_node(self) -> None:
+            self.get_logger().info(self.command_period.summary('command'))
+            super().destroy_node()
 
     return ControllerNode()
 

@@ -44,6 +44,7 @@ from logging import getLogger
 from time import monotonic, sleep
 from typing import Any
 
+import numpy as np
 from sim_node.controller_component import ControllerComponent
 from sim_node.plant_component import PlantComponent
 from sim_node.puma560 import build_model, default_puma560
@@ -114,6 +115,11 @@ class DeadlineLoop:
         self.warn_every = int(warn_every)
         self.steps = 0
         self.overruns = 0
+        #: steps that ended more than one period after their deadline (a missed step)
+        self.misses = 0
+        #: total and largest wall time spent inside step() (s): the loop's own work
+        self.busy = 0.0
+        self.max_busy = 0.0
         self.skipped = 0
         self.max_late = 0.0
 
@@ -121,15 +127,19 @@ class DeadlineLoop:
         """Step until ``should_stop()`` is true (checked before every step)."""
         deadline = self.clock()
         while not should_stop():
+            started = self.clock()
             self.step()
             self.steps += 1
             deadline += self.period
             now = self.clock()
+            self.busy += now - started
+            self.max_busy = max(self.max_busy, now - started)
             late = now - deadline
             if late <= 0:
                 self.sleep(-late)
                 continue
             self.overruns += 1
+            self.misses += late > self.period
             self.max_late = max(self.max_late, late)
             if self.overruns == 1 or self.overruns % self.warn_every == 0:
                 LOGGER.warning('plant step overran its deadline by %.3f ms (%d overruns in %d '
@@ -138,3 +148,50 @@ class DeadlineLoop:
                 missed = int(late // self.period)
                 self.skipped += missed
                 deadline += missed * self.period
+
+    def summary(self) -> str:
+        """Return the one-line summary that ``puma_sim`` logs at shutdown (the bench parses it)."""
+        return (f'stopped after {self.steps} steps, {self.overruns} overruns '
+                f'(max {1e3 * self.max_late:.2f} ms late), {self.skipped} skipped, '
+                f'{self.misses} later than one period; step work mean '
+                f'{1e3 * self.busy / max(self.steps, 1):.3f} ms, max {1e3 * self.max_busy:.2f} ms')
+
+
+class PeriodStats:
+    """
+    Wall-clock intervals between calls of :meth:`tick` (e.g. command publishes), last ``size``.
+
+    ``summary()`` gives the count and the p50/p99/max interval in ms: the period jitter of a
+    1 kHz loop. ``clock`` is injectable for tests.
+    """
+
+    def __init__(self, size: int = 10_000, clock: Callable[[], float] = monotonic) -> None:
+        """Keep the last ``size`` (>= 1) intervals."""
+        if size < 1:
+            raise ValueError(f'size must be >= 1, got {size!r}')
+        self.clock = clock
+        self.count = 0
+        self._last: float | None = None
+        self._ring = np.zeros(int(size))
+
+    def tick(self) -> None:
+        """Record the interval since the previous call (nothing at the first call)."""
+        now = self.clock()
+        if self._last is not None:
+            self._ring[self.count % self._ring.size] = now - self._last
+            self.count += 1
+        self._last = now
+
+    def percentiles_ms(self) -> tuple[float, float, float]:
+        """Return (p50, p99, max) of the recorded intervals in ms (zeros when none)."""
+        recent = self._ring[:min(self.count, self._ring.size)]
+        if not recent.size:
+            return 0.0, 0.0, 0.0
+        p50, p99 = np.percentile(recent, [50, 99])
+        return 1e3 * float(p50), 1e3 * float(p99), 1e3 * float(recent.max())
+
+    def summary(self, what: str) -> str:
+        """Return ``'<what> period over N intervals: p50 ... ms, p99 ... ms, max ... ms'``."""
+        p50, p99, top = self.percentiles_ms()
+        return (f'{what} period over {min(self.count, self._ring.size)} intervals: '
+                f'p50 {p50:.3f} ms, p99 {p99:.3f} ms, max {top:.3f} ms')

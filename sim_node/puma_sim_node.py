@@ -45,6 +45,8 @@ validated (exit code 1 on a bad value). rclpy is imported only in ``main``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+import os
 import threading
 import time
 from typing import Any
@@ -60,8 +62,15 @@ FEEDFORWARD = '/feedforward'
 LEARNER_WAIT_S = 15.0
 
 
-def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
-    """Build the simulator node from the rclpy pieces passed in (keeps this module lazy)."""
+def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
+              on_step: Callable[[int, list[tuple[str, Any]]], None] | None = None) -> Any:
+    """
+    Build the simulator node from the rclpy pieces passed in (keeps this module lazy).
+
+    ``on_step(now_ns, produced)``, if given (the one-process ``graph``), is called on the plant
+    thread after each step with the step's time and messages; the node then subscribes to no
+    commands (the caller gives them to ``node.plant.receive``) and starts at once.
+    """
 
     class PumaSimNode(rclpy_node):
         """Step the plant in its own deadline loop; take commands from the executor."""
@@ -83,8 +92,11 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
                 '/clock': self.create_publisher(t['rosgraph_msgs/msg/Clock'], '/clock',
                                                 qos_sensor),
             }
-            self.create_subscription(t['std_msgs/msg/Float64MultiArray'],
-                                     '/effort_controller/commands', self._on_command, 10)
+            # raw: the CDR bytes, decoded by rosbags (no rclpy message conversion)
+            if on_step is None:
+                self.create_subscription(t['std_msgs/msg/Float64MultiArray'],
+                                         '/effort_controller/commands', self._on_command, 10,
+                                         raw=True)
             self.loop = node_setup.DeadlineLoop(self.plant.period_ns * 1e-9, self._step)
             self.stop = threading.Event()
             self.started = threading.Event()
@@ -93,9 +105,21 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
             self.get_logger().info(f"simulating the Puma 560 at {self.params['rate_hz']:g} Hz")
 
         def _run(self) -> None:
-            if self._wait_for_peers():
+            self._set_nice(self.params['loop_nice'])
+            if self._wait_for_peers():  # in the graph, its own nodes count too
                 self.started.set()
                 self.loop.run(self.stop.is_set)
+
+        def _set_nice(self, nice: int) -> None:
+            # The 1 kHz loop must not wait behind other processes for a CPU: a negative nice
+            # value of this thread alone (Linux: setpriority on the thread id) gives it that.
+            try:
+                tid = threading.get_native_id()
+                if os.getpriority(os.PRIO_PROCESS, tid) != nice:
+                    os.setpriority(os.PRIO_PROCESS, tid, nice)
+            except (OSError, AttributeError) as err:
+                self.get_logger().warning(f'plant thread keeps its priority (loop_nice={nice} '
+                                          f'refused: {err})')
 
         def _wait_for_peers(self) -> bool:
             # Hold the arm (no integration, no /clock) until a controller publishes commands,
@@ -122,26 +146,32 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any) -> Any:
                 '' if count(FEEDFORWARD) else ' without a learner'))
             return not self.stop.is_set()
 
-        def _on_command(self, msg: Any) -> None:
-            cmd = ra.to_rosbags(msg, 'std_msgs/msg/Float64MultiArray')
+        def _on_command(self, data: bytes) -> None:
+            try:
+                cmd = ra.from_serialized(data, 'std_msgs/msg/Float64MultiArray')
+            except ValueError as err:
+                self.get_logger().warning(f'undecodable command: {err}',
+                                          throttle_duration_sec=5.0)
+                return
             with self.lock:
                 self.plant.receive('/effort_controller/commands', cmd)
 
         def _step(self) -> None:
             with self.lock:
-                out = self.plant.update(self.sim_ns)
+                now = self.sim_ns
+                out = self.plant.update(now)
                 self.sim_ns += self.plant.period_ns
             for topic, msg in out:
-                if not ra.publish_while_ok(self, self.pubs[topic], ra.to_rclpy(msg, self.types)):
+                if not ra.publish_while_ok(self, self.pubs[topic], ra.serialized(msg)):
                     self.stop.set()  # the context is gone (Ctrl-C): end the loop quietly
                     return
+            if on_step is not None:
+                on_step(now, out)
 
         def destroy_node(self) -> None:
             self.stop.set()
             self.thread.join(timeout=1.0)
-            self.get_logger().info(
-                f'stopped after {self.loop.steps} steps, {self.loop.overruns} overruns '
-                f'(max {1e3 * self.loop.max_late:.2f} ms late), {self.loop.skipped} skipped')
+            self.get_logger().info(self.loop.summary())
             super().destroy_node()
 
     return PumaSimNode()

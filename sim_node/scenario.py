@@ -161,6 +161,10 @@ PUMA_SIM_SCHEMA = ParamSchema(
                   length=6),
         ParamSpec('command_timeout', float, 0.05, 's',
                   'apply zero torque when no command arrived for this long', '>0'),
+        ParamSpec('loop_nice', int, -10, '',
+                  "nice value of the ROS node's 1 kHz plant thread (negative = more CPU share "
+                  'than other processes; needs CAP_SYS_NICE, else left unchanged with a '
+                  'warning); not used by invdyn', '[-20, 19]'),
     ],
     description='Simulated Puma 560 (publishes /joint_states and /clock, subscribes '
                 '/effort_controller/commands).',

@@ -98,7 +98,8 @@ def _graph_env(install: Path) -> dict[str, str]:
     env = _sourced(install / 'setup.bash', ROS_ENV)
     assert env is not None, f'cannot source {install / "setup.bash"}'
     env.update({
-        'ROS_DOMAIN_ID': str(100 + os.getpid() % 100),
+        # INVDYN_ROS_DOMAIN_ID pins the domain (e.g. several checkouts on one machine)
+        'ROS_DOMAIN_ID': os.environ.get('INVDYN_ROS_DOMAIN_ID') or str(100 + os.getpid() % 100),
         'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
         'RMW_IMPLEMENTATION': env.get('RMW_IMPLEMENTATION', 'rmw_cyclonedds_cpp'),
         'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1',

@@ -71,9 +71,10 @@ def main(argv=None) -> int:
 
     from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     from rclpy.node import Node
-    from rclpy.qos import qos_profile_sensor_data
+    from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import deserialize_message
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
@@ -85,13 +86,15 @@ def main(argv=None) -> int:
     counting = {'on': False}
     diagnostics = {}
 
+    arrival = {'ns': 0}
+
     def record(topic, lengths, names, finite):
         if not counting['on']:
             return
         s = stats.setdefault(topic, {'count': 0, 'times': [], 'finite': True, 'lengths': set(),
                                      'names': None})
         s['count'] += 1
-        s['times'].append(time.monotonic())
+        s['times'].append(arrival['ns'] * 1e-9)
         s['finite'] = s['finite'] and finite
         s['lengths'].update(lengths)
         if names is not None:
@@ -144,11 +147,19 @@ def main(argv=None) -> int:
             if status.name == 'learner':
                 diagnostics.update({kv.key: kv.value for kv in status.values})
 
-    node.create_subscription(JointState, '/joint_states', on_js, qos_profile_sensor_data)
-    node.create_subscription(Float64MultiArray, '/effort_controller/commands', on_cmd, 10)
-    node.create_subscription(JointTrajectory, '/feedforward', on_ff, 10)
-    node.create_subscription(Clock, '/clock', on_clock, qos_profile_sensor_data)
-    node.create_subscription(DiagnosticArray, '/learner/diagnostics', on_diag, 10)
+    # Raw subscriptions taken in batches by the wait-set loop below (no executor): a Python
+    # executor callback per message cannot keep up with 3 kHz on a loaded 2-core machine, and
+    # the probe would measure itself. Arrival times are the rmw receive stamps.
+    deep = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT)
+    handlers = {
+        '/joint_states': (JointState, on_js, deep),
+        '/effort_controller/commands': (Float64MultiArray, on_cmd, 200),
+        '/feedforward': (JointTrajectory, on_ff, 50),
+        '/clock': (Clock, on_clock, deep),
+        '/learner/diagnostics': (DiagnosticArray, on_diag, 10),
+    }
+    subs = [(node.create_subscription(cls, topic, lambda _m: None, qos, raw=True), cls, cb)
+            for topic, (cls, cb, qos) in handlers.items()]
     rogue = {}
     if args.rogue:
         rogue = {
@@ -194,16 +205,32 @@ def main(argv=None) -> int:
             rogue['/reference'].publish(m)
         sent['count'] += len(js) + len(cmds) + 2 * len(trajs)
 
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    wait_set = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, node.context.handle)
+
+    def spin(timeout_s):
+        wait_set.clear_entities()
+        for sub, _cls, _cb in subs:
+            wait_set.add_subscription(sub.handle)
+        wait_set.wait(int(timeout_s * 1e9))
+        for sub, cls, cb in subs:
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(cls, True)
+                if taken is None:
+                    break
+                data, info = taken
+                stamp = info.get('received_timestamp', 0) if isinstance(info, dict) else 0
+                arrival['ns'] = stamp or time.time_ns()
+                cb(deserialize_message(data, cls))
+
     deadline = time.monotonic() + args.wait
     while not first_ff['seen'] and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.1)
+        spin(0.1)
     counting['on'] = True
     start = time.monotonic()
     next_rogue = start
     while time.monotonic() - start < args.seconds:
-        executor.spin_once(timeout_sec=0.01)
+        spin(0.01)
         if rogue and time.monotonic() >= next_rogue:
             publish_rogue()
             next_rogue += 0.1
@@ -211,7 +238,7 @@ def main(argv=None) -> int:
     counting['on'] = False
     end = time.monotonic() + 1.5  # let the last diagnostics arrive
     while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
+        spin(0.05)
     out = {'window_s': window, 'feedforward_seen_before_window': first_ff['seen'],
            'rogue_sent': sent['count'], 'rogue_seen': rogue_seen['count'],
            'diagnostics': diagnostics,
