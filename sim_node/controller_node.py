@@ -45,13 +45,15 @@ validated (exit code 1 on a bad value). rclpy is imported only in ``main``.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from inverse_dynamics_learner import ros_adapters as ra
 from inverse_dynamics_learner.ros_logging import forward_logging
 from inverse_dynamics_learner.ros_messages import time_to_ns
+from sim_node.feedforward_fallback import FeedforwardFallback
 from sim_node.node_setup import build_controller_component, PeriodStats
-from sim_node.scenario import CONTROLLER_SCHEMA
+from sim_node.scenario import controller_a_priori_model, CONTROLLER_SCHEMA
 
 #: At most this many missed control steps are caught up at once (older ones are dropped).
 MAX_CATCH_UP = 100
@@ -82,6 +84,11 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
                                   parameter_type=parameter_type)
             self.params = ra.read_parameters(self, CONTROLLER_SCHEMA)
             self.component = build_controller_component(self.params)
+            # Without learned feedforward (learner late, killed, not started): the a-priori
+            # model, ramped (the 'pd' law ignores feedforward anyway).
+            self.fallback = None if self.params['control'] == 'pd' else FeedforwardFallback(
+                self.component, controller_a_priori_model(self.params))
+            self.last_feedforward_s: float | None = None
             self.period_ns = self.component.period_ns
             self.last_ns: int | None = None
             self.command_period = PeriodStats()
@@ -132,7 +139,14 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
             if feedforward is not None:
                 feedforward.append(msg)  # the graph's plant thread gives it to the component
             else:
-                self.component.receive('/feedforward', msg)
+                self.receive_feedforward(msg)
+
+        def receive_feedforward(self, msg: Any) -> None:
+            """Give a ``/feedforward`` message (rosbags) to the component and the fallback."""
+            self.last_feedforward_s = time.monotonic()
+            self.component.receive('/feedforward', msg)
+            if self.fallback is not None:
+                self.fallback.observe(msg)
 
         def control_until(self, grid: int) -> list[tuple[str, Any]]:
             """
@@ -147,7 +161,16 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
             first = max(first, grid - (MAX_CATCH_UP - 1) * self.period_ns)
             self.last_ns = grid
             produced: list[tuple[str, Any]] = []
+            fallback = self.fallback
             for t_ns in range(first, grid + 1, self.period_ns):
+                if fallback is not None:
+                    switches = fallback.switches_to_model
+                    fallback.before_update(t_ns)
+                    if fallback.switches_to_model != switches and self.last_feedforward_s:
+                        self.get_logger().warning(
+                            'feedforward fallback to the a-priori model '
+                            f'{1e3 * (time.monotonic() - self.last_feedforward_s):.1f} ms '
+                            'after the last /feedforward')
                 try:
                     out = self.component.update(t_ns)
                 except ValueError as err:

@@ -145,7 +145,7 @@ def build_graph(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
     def on_step(now_ns: int, produced: list[tuple[str, Any]]) -> None:
         # On the plant thread, right after the plant's step at now_ns (its messages are out).
         while feedforward:
-            ctrl.receive(FEEDFORWARD, feedforward.popleft())
+            controller.receive_feedforward(feedforward.popleft())
         for topic, msg in produced:
             if topic == JOINT_STATES:
                 ctrl.receive(JOINT_STATES, msg)

@@ -154,9 +154,17 @@ class Graph:
                                 capture_output=True, text=True, timeout=timeout)
         return result.stdout + result.stderr
 
-    def probe(self, seconds: float = 5.0, rogue: bool = False) -> dict:
-        """Run the probe subscriber for ``seconds`` and return what it saw."""
-        cmd = [sys.executable, str(PROBE), '--seconds', str(seconds), '--wait', '120']
+    def probe(self, seconds: float = 5.0, rogue: bool = False, kill: int = 0,
+              kill_at: float = 1.0, wait: float = 120.0) -> dict:
+        """
+        Run the probe subscriber for ``seconds`` and return what it saw.
+
+        It first waits up to ``wait`` s for a ``/feedforward``; ``kill``: SIGKILL that process
+        group ``kill_at`` s into the window.
+        """
+        cmd = [sys.executable, str(PROBE), '--seconds', str(seconds), '--wait', str(wait)]
+        if kill:
+            cmd += ['--kill', str(kill), '--kill-at', str(kill_at)]
         result = subprocess.run(cmd + (['--rogue'] if rogue else []), cwd=self.base,
                                 env=self.env, capture_output=True, text=True, timeout=240)
         assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]

@@ -67,6 +67,9 @@ def main(argv=None) -> int:
     parser.add_argument('--seconds', type=float, default=5.0)
     parser.add_argument('--wait', type=float, default=60.0)
     parser.add_argument('--rogue', action='store_true')
+    parser.add_argument('--kill', type=int, default=0,
+                        help='SIGKILL this process group --kill-at seconds into the window')
+    parser.add_argument('--kill-at', type=float, default=1.0)
     args = parser.parse_args(argv)
 
     from diagnostic_msgs.msg import DiagnosticArray
@@ -118,7 +121,7 @@ def main(argv=None) -> int:
         record('/joint_states', [len(m.position), len(m.velocity), len(m.effort)], m.name,
                _finite(m.position) and _finite(m.velocity) and _finite(m.effort))
 
-    last_cmd = {'data': None, 'max_step': 0.0, 'max_abs': 0.0}
+    last_cmd = {'data': None, 'max_step': 0.0, 'max_abs': 0.0, 'steps': []}
 
     def on_cmd(m):
         if is_rogue(m):
@@ -129,13 +132,17 @@ def main(argv=None) -> int:
             if last_cmd['data'] is not None and len(data) == len(last_cmd['data']):
                 step = max(abs(a - b) for a, b in zip(data, last_cmd['data'], strict=True))
                 last_cmd['max_step'] = max(last_cmd['max_step'], step)
+                last_cmd['steps'].append((arrival['ns'], step))
             last_cmd['max_abs'] = max([last_cmd['max_abs'], *map(abs, data)])
             last_cmd['data'] = data
+
+    last_ff = {'ns': None}
 
     def on_ff(m):
         if is_rogue(m):
             return
         first_ff['seen'] = True
+        last_ff['ns'] = arrival['ns']
         effort = [v for p in m.points for v in p.effort]
         record('/feedforward', [len(p.effort) for p in m.points], m.joint_names, _finite(effort))
 
@@ -229,11 +236,18 @@ def main(argv=None) -> int:
     counting['on'] = True
     start = time.monotonic()
     next_rogue = start
+    kill = {'ns': None, 'last_ff_ns': None}
     while time.monotonic() - start < args.seconds:
         spin(0.01)
         if rogue and time.monotonic() >= next_rogue:
             publish_rogue()
             next_rogue += 0.1
+        if args.kill and kill['ns'] is None and time.monotonic() - start >= args.kill_at:
+            import os
+            import signal
+            kill['last_ff_ns'] = last_ff['ns']
+            kill['ns'] = time.time_ns()
+            os.killpg(args.kill, signal.SIGKILL)
     window = time.monotonic() - start
     counting['on'] = False
     end = time.monotonic() + 1.5  # let the last diagnostics arrive
@@ -245,6 +259,14 @@ def main(argv=None) -> int:
            'topics': dict(node.get_topic_names_and_types()),
            'nodes': sorted(node.get_node_names()), 'stats': {},
            'command_max_step': last_cmd['max_step'], 'command_max_abs': last_cmd['max_abs']}
+    if kill['ns'] is not None:
+        # around the kill: the largest change between two commands before and after it
+        before = [st for t, st in last_cmd['steps'] if t < kill['ns']]
+        after = [st for t, st in last_cmd['steps'] if kill['ns'] <= t < kill['ns'] + 1e9]
+        out['kill'] = {'command_max_step_before': max(before, default=0.0),
+                       'command_max_step_after_1s': max(after, default=0.0),
+                       'last_feedforward_before_kill_ms': None if kill['last_ff_ns'] is None
+                       else 1e-6 * (kill['ns'] - kill['last_ff_ns'])}
     for topic, s in stats.items():
         times = s['times']
         span = times[-1] - times[0] if len(times) > 1 else 0.0

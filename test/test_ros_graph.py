@@ -37,32 +37,34 @@ whole file with one line elsewhere. Everything runs in separate processes on loo
 1. ``colcon build`` of this package into a temporary directory, with the colcon of the Python
    that runs the tests (so the executables' shebang is this Python, which has the pip
    dependencies; see docs/ros.md);
-2. ``ros2 launch inverse_dynamics_learner asterisk.launch.py`` (recording on): all three nodes
-   come up; a subscriber process (``test/ros_probe.py``) measures the rates of
-   ``/joint_states``, ``/effort_controller/commands`` and ``/feedforward`` and checks the
-   messages (finite, six joints, the joint names) and that the graph has the topics and types
-   the components declare (what the in-process runner also uses);
+2. ``ros2 launch inverse_dynamics_learner asterisk.launch.py`` (the one-process ``graph``,
+   recording on): all three nodes come up; a subscriber process (``test/ros_probe.py``)
+   measures the rates of ``/joint_states``, ``/effort_controller/commands`` and
+   ``/feedforward`` and checks the messages (finite, six joints, the joint names) and that the
+   graph has the topics and types the components declare (what the in-process runner uses);
 3. ``ros2 service call`` of ``~/save_model``, ``~/set_learning``, ``~/reset``; ``ros2 param set``
    of a writable learner parameter, and refused values (a blank ``save_path``, a read-only
    ``update_rate_hz``); ``~/set_learning`` changes the ``learning_enabled`` parameter;
-4. a rogue publisher sends NaN, wrong-length, wrong-name and out-of-order messages on every
-   input topic: the learner counts them as rejected, nothing non-finite reaches
-   ``/effort_controller/commands``;
-5. Ctrl-C (SIGINT to the launch's process group): every process exits cleanly (exit code 0,
-   no traceback); the bag's log times are simulation time (equal to the stamps) and the plant
-   did not run without commands before the controller was up;
-6. ``ros2 run`` of each node on its own, the learner from the model saved in 3
-   (``model_path``); killing the learner makes the controller fall back (commands stay finite
-   and bounded) and it recovers when the learner is restarted; Ctrl-C of each exits cleanly.
+4. Ctrl-C (SIGINT to the launch's process group): every process exits cleanly (exit code 0,
+   no traceback); the bag's log times are simulation time (equal to the stamps), the plant did
+   not run without commands before the controller was up, and ``invdyn replay`` of the bag
+   learns (its online error below the prior's);
+5. ``ros2 run`` of each node on its own (three processes), the learner from the model saved in
+   3 (``model_path``): a rogue publisher sends NaN, wrong-length, wrong-name and out-of-order
+   messages on every input topic (the learner counts them as rejected, nothing non-finite
+   reaches ``/effort_controller/commands``); SIGKILL of the learner mid-window: the controller
+   falls back to the a-priori model within a bounded time without a torque spike, and hands
+   back to a restarted learner; with the controller stopped the plant applies zero torque
+   after its ``command_timeout`` and keeps publishing; Ctrl-C of each exits cleanly.
 
 Rates are asserted only loosely (the graph is alive); bench/bench_ros_graph.py measures them.
 """
 
-import os
+import json
 from pathlib import Path
 import re
-import signal
 import subprocess
+import sys
 
 import pytest
 import ros_graph
@@ -154,17 +156,10 @@ def test_services_and_parameters_of_the_learner(graph, launched):
     assert 'success=True' in out, out
 
 
-def test_rogue_messages_are_rejected_and_nothing_non_finite_is_commanded(graph, launched):
-    seen = graph.probe(3.0, rogue=True)
-    assert seen['rogue_sent'] > 0 and seen['rogue_seen'] > 0  # they were on the wire
-    _assert_alive_graph(seen)  # commands stayed finite and six long throughout
-    assert int(seen['diagnostics']['rejected_total']) > 0, seen['diagnostics']
-
-
 def test_ctrl_c_of_the_launch_ends_every_process_cleanly(graph, launched):
     code, output = graph.interrupt(launched['proc'])
     assert 'Traceback' not in output, output[-6000:]
-    for name in (*NODES, 'record') if launched['record'] else NODES:
+    for name in ('graph', 'record') if launched['record'] else ('graph',):
         assert re.search(rf'\[{name}-\d+\]: process has finished cleanly', output), \
             f'{name} did not exit cleanly:\n{output[-6000:]}'
     assert code == 0, output[-3000:]
@@ -172,6 +167,7 @@ def test_ctrl_c_of_the_launch_ends_every_process_cleanly(graph, launched):
         pytest.skip('ros2bag or rosbag2_storage_mcap is not installed: launched with '
                     'record:=false, bag not checked')
     _check_bag(graph.base / 'bag')
+    _check_replay_learns(graph.base / 'bag', graph.base / 'replay')
 
 
 def _check_bag(bag: Path) -> None:
@@ -193,34 +189,76 @@ def _check_bag(bag: Path) -> None:
     assert first['/effort_controller/commands'] - first['/joint_states'] < 100_000_000
 
 
+def _check_replay_learns(bag: Path, out: Path) -> None:
+    """``invdyn replay`` of the launch's bag: the online prediction beats the prior."""
+    invdyn = Path(sys.executable).parent / 'invdyn'
+    result = subprocess.run([str(invdyn), 'replay', str(bag), '--out', str(out)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-3000:]
+    report = json.loads((out / 'replay.json').read_text())
+    online, prior = report['rms_online_error_Nm'], report['rms_prior_error_Nm']
+    print(f'\nreplay of the launch bag, RMS N·m per joint: online {online}, prior {prior}')
+    # the learned model corrects the a-priori model overall and on the heavy joints 1-3
+    assert sum(online) < sum(prior), (online, prior)
+    for j in range(3):
+        assert online[j] < prior[j], (j, online, prior)
+
+
 def _run(graph: Graph, executable: str, *ros_args: str) -> subprocess.Popen:
     return graph.start(['ros2', 'run', PACKAGE, executable, '--ros-args', '--params-file',
                         str(graph.config), *ros_args], executable)
 
 
-def test_ros2_run_of_each_node_learner_from_saved_model_and_its_restart(graph, launched):
+def test_three_processes_rogue_messages_learner_kill_and_restart_plant_hold(graph, launched):
     model, saved = launched['model']
     sim = _run(graph, 'puma_sim')
-    ctrl = _run(graph, 'controller', '-p', 'use_sim_time:=true')
-    learner = _run(graph, 'learner', '-p', 'use_sim_time:=true', '-p', f'model_path:={model}')
+    ctrl = _run(graph, 'controller')
+    learner = _run(graph, 'learner', '-p', f'model_path:={model}')
     seen = graph.probe(3.0)
     _assert_alive_graph(seen)
     for j in range(1, 7):
         key = f'joint{j}_basis_size'
         assert int(seen['diagnostics'][key]) >= int(saved[key]) > 0, key
 
-    # Kill the learner (SIGKILL, no goodbye): the controller falls back and commands stay
-    # finite; a new learner takes over again.
-    os.killpg(learner.pid, signal.SIGKILL)
-    learner.wait()
-    alone = graph.probe(3.0)
-    assert alone['stats']['/effort_controller/commands']['finite']
-    assert alone['stats']['/effort_controller/commands']['rate_hz'] > 10.0
-    restarted = _run(graph, 'learner', '-p', 'use_sim_time:=true', '-p',
-                     f'model_path:={model}')
-    _assert_alive_graph(graph.probe(3.0))
+    rogue = graph.probe(3.0, rogue=True)
+    assert rogue['rogue_sent'] > 0 and rogue['rogue_seen'] > 0  # they were on the wire
+    _assert_alive_graph(rogue)  # commands stayed finite and six long throughout
+    assert int(rogue['diagnostics']['rejected_total']) > 0, rogue['diagnostics']
 
-    for proc in (restarted, ctrl, sim):
+    # SIGKILL of the learner (no goodbye) 1.5 s into the window: the controller falls back to
+    # the a-priori model, ramped, and commands stay finite without a spike.
+    killed = graph.probe(4.0, kill=learner.pid, kill_at=1.5)
+    learner.wait()
+    kill = killed['kill']
+    commands = killed['stats']['/effort_controller/commands']
+    assert commands['finite'] and commands['rate_hz'] > 10.0
+    # no torque spike: the switch adds no change between two commands beyond what the moving
+    # reference and the feedback produce anyway (without the fallback the whole learned
+    # feedforward, tens of N·m on joint 2, would vanish in one step)
+    assert kill['command_max_step_after_1s'] < 2.0 * kill['command_max_step_before'] + 3.0, kill
+    ctrl_log = (graph.base / 'controller.log').read_text()
+    found = re.findall(r'feedforward fallback to the a-priori model ([\d.]+) ms after the last '
+                       r'/feedforward', ctrl_log)
+    assert found, ctrl_log[-3000:]
+    # within a few learner ticks of the last feedforward (nominal: <= 2 ticks = 20 ms)
+    assert float(found[-1]) < 250.0, found
+    print(f'\nlearner killed: fallback {found[-1]} ms after the last /feedforward; largest '
+          f'command change {kill["command_max_step_after_1s"]:.2f} N·m in the second after '
+          f'(before: {kill["command_max_step_before"]:.2f} N·m)')
+
+    restarted = _run(graph, 'learner', '-p', f'model_path:={model}')
+    _assert_alive_graph(graph.probe(3.0))
+    assert 'learned feedforward back' in (graph.base / 'controller.log').read_text()
+
+    # The plant without commands: zero torque after command_timeout, and it keeps publishing.
+    code, output = graph.interrupt(ctrl)
+    assert 'Traceback' not in output and code == 0, output[-3000:]
+    held = graph.probe(1.0, wait=0.0)  # no /reference, so no /feedforward either
+    assert held['stats']['/joint_states']['finite']
+    assert held['stats']['/joint_states']['rate_hz'] > 10.0
+    assert 'applying zero torque' in (graph.base / 'puma_sim.log').read_text()
+
+    for proc in (restarted, sim):
         code, output = graph.interrupt(proc)
         assert 'Traceback' not in output, output[-4000:]
         assert code == 0, output[-3000:]

@@ -56,6 +56,8 @@ from ros_tools import find_executable, missing_tool
 PACKAGE = 'inverse_dynamics_learner'
 REPO = pathlib.Path(__file__).resolve().parents[1]
 EXECUTABLES = ('puma_sim', 'learner', 'controller')
+#: ... and the one-process graph of all three (the launch file's default)
+INSTALLED = (*EXECUTABLES, 'graph')
 FIRST_PARTY = frozenset({'inverse_dynamics_learner', 'sim_node'})
 
 # Issue 6: exec_depends by their rosdep keys, and the ament linters as test_depends.
@@ -286,8 +288,8 @@ def test_setup_py_declares_console_scripts_and_ament_data_files():
     setup = _setup_keywords()
     scripts = dict(
         entry.replace(' ', '').split('=', 1) for entry in setup['entry_points']['console_scripts'])
-    assert set(EXECUTABLES) <= set(scripts), scripts
-    for target in (scripts[name] for name in EXECUTABLES):
+    assert set(INSTALLED) <= set(scripts), scripts
+    for target in (scripts[name] for name in INSTALLED):
         module, _, function = target.partition(':')
         assert module.split('.')[0] in FIRST_PARTY and module.endswith('_node') and function
     cfg = configparser.ConfigParser()
@@ -335,7 +337,7 @@ def test_colcon_treats_package_as_ament_python(colcon_install):
     assert set(filter(None, run_deps.strip().split(':'))) == declared
 
 
-@pytest.mark.parametrize('executable', EXECUTABLES)
+@pytest.mark.parametrize('executable', INSTALLED)
 def test_console_script_installed_where_ros2_run_finds_it(colcon_install, executable):
     """lib/<pkg>/<exe> exists, is executable and is a Python script; nothing goes to bin/."""
     script = colcon_install / 'lib' / PACKAGE / executable
@@ -346,7 +348,7 @@ def test_console_script_installed_where_ros2_run_finds_it(colcon_install, execut
     assert not (colcon_install / 'bin' / executable).exists()
 
 
-@pytest.mark.parametrize('executable', EXECUTABLES)
+@pytest.mark.parametrize('executable', INSTALLED)
 def test_console_script_target_is_an_installed_main(colcon_install, executable):
     """The entry point of each executable names an installed module defining that function."""
     entry_points = sorted(colcon_install.glob('lib/python3*/site-packages/*.egg-info/'
@@ -403,6 +405,7 @@ def test_ament_index_marks_the_package(colcon_install):
 # --------------------------------------------------------------------------- launch file
 
 LAUNCH_FILE = REPO / 'launch' / 'asterisk.launch.py'
+LAUNCH_ARGUMENTS = {'single_process', 'params_file', 'use_sim_time', 'record', 'bag_dir'}
 LAUNCH_MODULES = ('launch', 'launch.actions', 'launch.conditions', 'launch.launch_description',
                   'launch.substitutions', 'launch_ros', 'launch_ros.actions',
                   'launch_ros.parameter_descriptions', 'launch_ros.substitutions')
@@ -462,7 +465,7 @@ def test_launch_file_compiles_and_imports_only_launch_and_stdlib(tmp_path):
     assert set(imported) - set(sys.stdlib_module_names) <= {'launch', 'launch_ros'}, imported
 
 
-def test_launch_description_starts_three_nodes_and_the_recorder(monkeypatch):
+def test_launch_description_starts_the_graph_or_three_nodes_and_the_recorder(monkeypatch):
     """With a recording stand-in for the launch API, the description has the specified parts."""
     for name in LAUNCH_MODULES:
         monkeypatch.setitem(sys.modules, name, _fake_module(name))
@@ -474,21 +477,32 @@ def test_launch_description_starts_three_nodes_and_the_recorder(monkeypatch):
 
     declared = {e.args[0]: e.kwargs for e in entities
                 if _kind(e) == 'launch.actions.DeclareLaunchArgument'}
-    assert set(declared) == {'params_file', 'use_sim_time', 'record', 'bag_dir'}
+    assert set(declared) == LAUNCH_ARGUMENTS
     assert all(kwargs.get('description') for kwargs in declared.values())
     share = sys.modules['launch_ros.substitutions'].FindPackageShare(PACKAGE)
     join = sys.modules['launch.substitutions'].PathJoinSubstitution
     assert declared['params_file']['default_value'] == join([share, 'config', 'asterisk.yaml'])
-    for flag in ('use_sim_time', 'record'):
-        assert declared[flag]['default_value'] == 'true'
+    for flag, default in (('use_sim_time', 'false'), ('record', 'true'),
+                          ('single_process', 'true')):
+        assert declared[flag]['default_value'] == default
         assert sorted(declared[flag]['choices']) == ['false', 'true']
     assert not (pathlib.Path.cwd() / declared['bag_dir']['default_value']).exists()
 
-    nodes = [e for e in entities if _kind(e) == 'launch_ros.actions.Node']
+    conditions = sys.modules['launch.conditions']
+    all_nodes = [e for e in entities if _kind(e) == 'launch_ros.actions.Node']
+    # single_process:=true (default): the graph executable, which holds all three nodes (a
+    # name= would rename all of them); false: the three executables
+    (one,) = [n for n in all_nodes if n.kwargs['executable'] == 'graph']
+    assert one.kwargs['condition'] == conditions.IfCondition(config('single_process'))
+    assert 'name' not in one.kwargs and one.kwargs['package'] == PACKAGE
+    assert one.kwargs['parameters'] == [config('params_file')]
+    assert one.kwargs['additional_env']['OPENBLAS_NUM_THREADS'] == '1'
+    nodes = [n for n in all_nodes if n is not one]
     assert sorted(n.kwargs['executable'] for n in nodes) == sorted(EXECUTABLES)
     sim_time = sys.modules['launch_ros.parameter_descriptions'].ParameterValue(
         config('use_sim_time'), value_type=bool)
     for node in nodes:
+        assert node.kwargs['condition'] == conditions.UnlessCondition(config('single_process'))
         assert node.kwargs['package'] == PACKAGE
         assert node.kwargs['name'] == node.kwargs['executable']
         # puma_sim publishes /clock, so it never follows it (issue 10, item 6)
@@ -502,7 +516,7 @@ def test_launch_description_starts_three_nodes_and_the_recorder(monkeypatch):
                                       '--use-sim-time', '-o', config('bag_dir')]
     assert recorder.kwargs['condition'] == sys.modules['launch.conditions'].IfCondition(
         config('record'))
-    assert len(entities) == len(declared) + len(nodes) + 1
+    assert len(entities) == len(declared) + len(all_nodes) + 1
 
 
 def test_launch_default_params_file_exists_with_a_section_per_node():
@@ -529,7 +543,7 @@ def test_launch_description_with_real_launch():
     description = module.generate_launch_description()
     assert isinstance(description, launch.LaunchDescription)
     names = {a.name for a in description.get_launch_arguments()}
-    assert names == {'params_file', 'use_sim_time', 'record', 'bag_dir'}
+    assert names == LAUNCH_ARGUMENTS
     text = launch.LaunchIntrospector().format_launch_description(description)
     for word in (*EXECUTABLES, 'ros2', 'mcap'):
         assert word in text
