@@ -278,13 +278,21 @@ class FakeClock:
         return types.SimpleNamespace(nanoseconds=self.ns)
 
 
+def _typename(cls):
+    return next(n for n, c in FAKE.items() if c is cls)
+
+
 class FakePublisher:
-    """Keep what is published; refuse other message classes like rclpy."""
+    """Keep what is published; refuse other message classes like rclpy; bytes are CDR."""
 
     def __init__(self, msg_type, topic, qos):
         self.msg_type, self.topic, self.qos, self.sent = msg_type, topic, qos, []
+        self.raw = 0
 
     def publish(self, msg):
+        if isinstance(msg, bytes):  # rclpy's publish_raw: the subscribers get these bytes
+            self.raw += 1
+            msg = rclpy_msg(rm.deserialize(msg, _typename(self.msg_type)))
         if not isinstance(msg, self.msg_type):  # rclpy's Publisher.publish does the same
             raise TypeError(f'Expected {self.msg_type.__name__}, got {type(msg).__name__}')
         self.sent.append(msg)
@@ -389,10 +397,10 @@ class FakeNode:
         return self.fake_pubs[topic]
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, *,
-                            callback_group=None):
+                            callback_group=None, raw=False):
         assert msg_type in FAKE.values() and topic not in self.fake_subs
         self.fake_subs[topic] = types.SimpleNamespace(
-            msg_type=msg_type, callback=callback, qos=self._qos(qos_profile))
+            msg_type=msg_type, callback=callback, qos=self._qos(qos_profile), raw=raw)
         return self.fake_subs[topic]
 
     def create_service(self, srv_type, srv_name, callback, *, qos_profile=None,
@@ -425,6 +433,8 @@ class FakeNode:
     def deliver(self, topic, msg):
         sub = self.fake_subs[topic]
         assert isinstance(msg, sub.msg_type)
+        if sub.raw:  # rclpy's raw subscription: the serialised message (CDR bytes)
+            msg = rm.serialize(ra.to_rosbags(msg, _typename(sub.msg_type)))
         sub.callback(msg)
 
     def call(self, service, request):
@@ -512,24 +522,28 @@ def twin_of(node):
 
 def drive(node, ticks, k0=0, twin=None):
     """
-    Feed ``ticks`` learner periods (10 joint states + a reference each) and fire the timer.
+    Feed ``ticks`` learner periods (p joint states + a reference each); each ends with a tick.
 
-    ``twin`` (a component) gets the same messages and updates; returns (next step index, the
-    twin's outputs).
+    The joint states of steps k+1..k+p; the last one's stamp is the next multiple of the
+    learner period, which makes the node tick at that time with everything queued.
+    ``twin`` (a component) gets the same messages and updates at the same times; returns
+    (next step index, the twin's outputs).
     """
+    p = node.period_ns // MS
     outs = []
     for i in range(ticks):
-        k = k0 + 10 * i
-        for msg in joint_states(k, k + 10):
+        k = k0 + p * i
+        states = joint_states(k + 1, k + p + 1)
+        for msg in states[:-1]:
             node.deliver('/joint_states', rclpy_msg(msg))
-            if twin is not None:
-                twin.receive('/joint_states', msg)
-        node.deliver('/reference', rclpy_msg(reference(k + 9)))
-        node.tick((k + 9) * MS)
+        node.deliver('/reference', rclpy_msg(reference(k + p - 1)))
+        node.deliver('/joint_states', rclpy_msg(states[-1]))  # stamp (k + p) ms: the tick
         if twin is not None:
-            twin.receive('/reference', reference(k + 9))
-            outs += twin.update((k + 9) * MS)
-    return k0 + 10 * ticks, outs
+            for msg in states:
+                twin.receive('/joint_states', msg)
+            twin.receive('/reference', reference(k + p - 1))
+            outs += twin.update((k + p) * MS)
+    return k0 + p * ticks, outs
 
 
 def diag_values(msg):
@@ -543,9 +557,12 @@ def test_learner_node_declares_and_wires_what_the_docs_say(ros, tmp_path):
     writable = {n for n, d in node.fake_descriptors.items() if not d.read_only}
     assert writable == set(learner_node.WRITABLE)
     assert node.get_parameter('update_rate_hz').value == 50.0      # the override won
-    assert node.fake_timers[0].period_ns == 20 * MS == node.component.period_ns
-    assert node.fake_subs['/joint_states'].qos is SENSOR_QOS
+    # no timer: the joint-state stamps drive the ticks
+    assert not node.fake_timers and node.period_ns == 20 * MS == node.component.period_ns
+    qos = node.fake_subs['/joint_states'].qos
+    assert (qos.reliability, qos.depth) == ('best_effort', 100)  # sensor QoS, deeper
     assert node.fake_subs['/reference'].qos == 10
+    assert node.fake_subs['/joint_states'].raw and node.fake_subs['/reference'].raw
     assert node.fake_subs['/joint_states'].msg_type is FAKE[rm.JOINT_STATE]
     assert set(node.fake_pubs) == {'/feedforward', '/learner/diagnostics'}
     assert {n: s.srv_type for n, s in node.fake_services.items()} == {
@@ -560,7 +577,7 @@ def test_learner_node_publishes_exactly_what_the_component_predicts(ros, tmp_pat
     twin, _ = twin_of(node)
     _, outs = drive(node, 30, twin=twin)
     ffs = node.sent('/feedforward')
-    assert len(ffs) == 30
+    assert len(ffs) == 30 == node.fake_pubs['/feedforward'].raw  # sent as CDR bytes
     want = [m for topic, m in outs if topic == '/feedforward']
     assert [cdr(m) for m in ffs] == [rm.serialize(m) for m in want]
     assert node.component.samples_learned == twin.samples_learned >= 25
@@ -659,7 +676,7 @@ def test_parameter_changes_are_applied_or_refused_whole(ros, tmp_path):
     # nothing of a refused change is applied, not even the valid half of the atomic one
     assert not node.component.learning_enabled and node.params['save_path'] == str(new_path)
     assert node.get_parameter('learning_enabled').value is False
-    assert node.fake_timers[0].period_ns == 10 * MS
+    assert node.period_ns == 10 * MS
     assert node.set_parameters([Parameter('learning_enabled', value=True)])[0].successful
     drive(node, 5, k)
     assert node.component.samples_learned == learned + 5
@@ -678,7 +695,8 @@ def test_malformed_messages_are_counted_in_the_published_diagnostics(ros, tmp_pa
     node.deliver('/joint_states', with_nan)
     node.deliver('/reference', renamed)
     n_ff = len(node.sent('/feedforward'))
-    node.tick(2_000 * MS)                       # > 1 s after the first diagnostics
+    # a good joint state > 1 s later: a tick, with the diagnostics due
+    node.deliver('/joint_states', rclpy_msg(joint_states(2_000, 2_001)[0]))
     assert len(node.sent('/feedforward')) == n_ff  # the bad reference was not answered
     values, level = diag_values(node.sent('/learner/diagnostics')[-1])
     assert level == b'\x01' and values['rejected_total'] == '3'
@@ -921,8 +939,27 @@ def fake_rclpy(ros, monkeypatch):
         for k in range(3):
             if node.fake_timers:
                 node.tick(k * 10 * MS)
+        if '/joint_states' in node.fake_subs:  # the learner and the controller follow these
+            for msg in joint_states(1, 31):
+                node.deliver('/joint_states', rclpy_msg(msg))
         time.sleep(0.02)
         raise KeyboardInterrupt
+
+    class SingleThreadedExecutor:
+        """rclpy.executors.SingleThreadedExecutor: spins its (here: one) node like ``spin``."""
+
+        def __init__(self):
+            self.nodes = []
+
+        def add_node(self, node):
+            self.nodes.append(node)
+
+        def spin(self):
+            (node,) = self.nodes
+            spin(node)
+
+        def shutdown(self, timeout_sec=None):
+            pass
 
     def init(args=None):
         state.overrides = _parse_ros_args(args)
@@ -935,7 +972,8 @@ def fake_rclpy(ros, monkeypatch):
         'rclpy.node': {'Node': Node},
         'rclpy.qos': {'qos_profile_sensor_data': SENSOR_QOS},
         'rclpy.parameter': {'Parameter': Parameter},
-        'rclpy.executors': {'ExternalShutdownException': type('Ext', (Exception,), {})},
+        'rclpy.executors': {'ExternalShutdownException': type('Ext', (Exception,), {}),
+                            'SingleThreadedExecutor': SingleThreadedExecutor},
         'rclpy.logging': {'get_logger': lambda name: state.fatal},
         'std_srvs': {}, 'std_srvs.srv': vars(SRV),
     }
