@@ -63,7 +63,8 @@ from inverse_dynamics_learner.learner_config import LEARNER_SCHEMA
 import numpy as np
 import pytest
 from sim_node import controller_node, node_setup, puma_sim_node
-from sim_node.scenario import CONTROLLER_SCHEMA, PUMA_SIM_SCHEMA
+from sim_node.feedforward_fallback import FeedforwardFallback
+from sim_node.scenario import controller_a_priori_model, CONTROLLER_SCHEMA, PUMA_SIM_SCHEMA
 from sim_node.worlds import world_overrides
 
 Nodetype = ra.Nodetype
@@ -722,20 +723,28 @@ def make_controller(**overrides):
     return controller_node.make_node(node_base(**overrides), SENSOR_QOS, ParameterType)
 
 
+def twin_controller(node):
+    """Return the node's controller component and fallback, from the ROS-free builders."""
+    twin = node_setup.build_controller_component(node.params)
+    return twin, FeedforwardFallback(twin, controller_a_priori_model(node.params))
+
+
 def test_controller_node_publishes_reference_and_commands_like_its_component(ros):
     node = make_controller()
-    assert node.fake_subs['/joint_states'].qos is SENSOR_QOS
+    qos = node.fake_subs['/joint_states'].qos
+    assert (qos.reliability, qos.depth) == ('best_effort', 20)  # sensor QoS, deeper
+    assert node.fake_subs['/joint_states'].raw and node.fake_subs['/feedforward'].raw
     assert set(node.fake_pubs) == {'/reference', '/effort_controller/commands'}
-    assert node.fake_timers[0].period_ns == 1 * MS
-    twin = node_setup.build_controller_component(node.params)
+    assert not node.fake_timers  # driven by /joint_states, no timer, no /clock
+    twin, fallback = twin_controller(node)
     plant = node_setup.build_plant_component({**PUMA_SIM_SCHEMA.defaults(), **IDEAL_SIM},
                                              node.params)
     expected = {'/reference': [], '/effort_controller/commands': []}
     for k in range(25):
         (_, js), _clock = plant.update(k * MS)
-        node.deliver('/joint_states', rclpy_msg(js))
+        node.deliver('/joint_states', rclpy_msg(js))  # runs the control step at its stamp
         twin.receive('/joint_states', js)
-        node.tick(k * MS + 300_000)             # timers fire a bit after the grid point
+        fallback.before_update(k * MS)
         for topic, msg in twin.update(k * MS):
             expected[topic].append(msg)
             if topic == '/reference':           # answer like the learner: constant torque
@@ -745,50 +754,60 @@ def test_controller_node_publishes_reference_and_commands_like_its_component(ros
                     efforts=np.full_like(ff.positions, 0.25))
                 node.deliver('/feedforward', rclpy_msg(answer))
                 twin.receive('/feedforward', answer)
+                fallback.observe(answer)
             else:
                 plant.receive('/effort_controller/commands', msg)
     for topic, msgs in expected.items():
         assert [cdr(m) for m in node.sent(topic)] == [rm.serialize(m) for m in msgs]
     assert len(node.sent('/reference')) == 3 and len(node.sent('/effort_controller/commands')) \
         == 25
-    # only t = 0 lacks feedforward: the answer to the first reference arrives after it
-    assert node.component.feedforward_missing == twin.feedforward_missing == 1
+    assert node.fake_pubs['/effort_controller/commands'].raw == 25  # sent as CDR bytes
+    # only t = 0 lacks learned feedforward (the answer to the first reference arrives after
+    # it): the model stood in for it, then the learned torque took over
+    assert (node.fallback.switches_to_model, node.fallback.switches_to_learner) == (1, 1)
+    assert node.component.feedforward_missing == twin.feedforward_missing == 0
     assert np.array_equal(np.array(node.sent('/effort_controller/commands')[-1].data),
                           twin.last_tau)
 
 
+def _state_at(stamp_ns):
+    return rm.joint_state(stamp_ns, NAMES, np.full(6, 1e-9 * stamp_ns), np.zeros(6),
+                          np.zeros(6))
+
+
 def test_controller_node_catches_up_missed_grid_points_in_order(ros):
     node = make_controller()
-    twin = node_setup.build_controller_component(node.params)
-    js = joint_states(0, 1)[0]
-    node.deliver('/joint_states', rclpy_msg(js))
-    twin.receive('/joint_states', js)
-    grid = []
-    for now, first, last in ((0, 0, 0), (5 * MS + 300_000, 1, 5), (5 * MS + 900_000, 1, 0),
-                             (1000 * MS, 1000 - controller_node.MAX_CATCH_UP + 1, 1000)):
+    twin, fallback = twin_controller(node)
+    grid, want = [], []
+    for stamp, first, last in ((0, 0, 0), (5 * MS + 300_000, 1, 5), (5 * MS + 900_000, 1, 0),
+                               (1000 * MS, 1000 - controller_node.MAX_CATCH_UP + 1, 1000)):
         before = len(node.sent('/effort_controller/commands'))
-        node.tick(now)
+        node.deliver('/joint_states', rclpy_msg(_state_at(stamp)))
+        twin.receive('/joint_states', _state_at(stamp))
         assert len(node.sent('/effort_controller/commands')) - before == max(last - first + 1, 0)
+        for k in range(first, last + 1):
+            fallback.before_update(k * MS)
+            want += [m for topic, m in twin.update(k * MS)
+                     if topic == '/effort_controller/commands']
         grid += list(range(first, last + 1))
-    want = [m for k in grid for topic, m in twin.update(k * MS)
-            if topic == '/effort_controller/commands']
     got = node.sent('/effort_controller/commands')
     assert [cdr(m) for m in got] == [rm.serialize(m) for m in want]
     stamps = [rm.time_to_ns(ra.to_rosbags(m, rm.JOINT_TRAJECTORY).header.stamp)
               for m in node.sent('/reference')]
     assert stamps == [k * MS for k in grid if k % 10 == 0]   # no reference skipped or repeated
+    # a rejected joint state (stamp not increasing) does not move the control time
+    node.deliver('/joint_states', rclpy_msg(_state_at(999 * MS)))
+    assert len(node.sent('/effort_controller/commands')) == len(want)
 
 
 def test_controller_node_survives_a_non_finite_torque_and_sends_nothing(ros):
     node = make_controller()
-    js = joint_states(0, 1)[0]
-    node.deliver('/joint_states', rclpy_msg(js))
     node.component.kp[0] = np.inf          # e.g. an overflow in the control law
-    node.tick(0)
+    node.deliver('/joint_states', rclpy_msg(_state_at(0)))
     assert node.sent('/effort_controller/commands') == []
     assert 'no command at t = 0.000 s' in node.fake_logger.text('error')
     node.component.kp[0] = 1.0
-    node.tick(1 * MS)
+    node.deliver('/joint_states', rclpy_msg(_state_at(1 * MS)))
     assert len(node.sent('/effort_controller/commands')) == 1
 
 
