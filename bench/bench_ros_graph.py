@@ -61,9 +61,13 @@ import ros_graph  # noqa: E402
 NOMINAL_HZ = {'/joint_states': 1000.0, '/effort_controller/commands': 1000.0,
               '/feedforward': 100.0, '/clock': 1000.0}
 SUMMARY = re.compile(r'stopped after (\d+) steps, (\d+) overruns \(max ([\d.]+) ms late\), '
-                     r'(\d+) skipped(?:, (\d+) later than one period)?')
-COMMAND_PERIOD = re.compile(r'command period over (\d+) intervals: p50 ([\d.]+) ms, '
+                     r'(\d+) skipped(?:, (\d+) later than one period; step work mean '
+                     r'([\d.]+) ms)?')
+COMMAND_PERIOD = re.compile(r'command period over (\d+) samples: p50 ([\d.]+) ms, '
                             r'p99 ([\d.]+) ms, max ([\d.]+) ms')
+LATENCY = re.compile(r'feedforward latency \(reference to feedforward, wall\) over (\d+) '
+                     r'samples: p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([\d.]+) ms')
+FALLBACK = re.compile(r'feedforward fallback: (\d+) of (\d+) control steps')
 
 
 def run(seconds: float, warmup: float, record: bool, sim_time: bool = False,
@@ -84,16 +88,22 @@ def run(seconds: float, warmup: float, record: bool, sim_time: bool = False,
         finally:
             graph.close()
     match = SUMMARY.search(output)
-    plant = dict(zip(('steps', 'overruns', 'max_late_ms', 'skipped', 'misses'),
+    plant = dict(zip(('steps', 'overruns', 'max_late_ms', 'skipped', 'misses', 'work_ms'),
                      (int(match[1]), int(match[2]), float(match[3]), int(match[4]),
-                      int(match[5] or -1)), strict=True)) if match else None
-    period = COMMAND_PERIOD.search(output)
-    command_period = dict(zip(('intervals', 'p50_ms', 'p99_ms', 'max_ms'),
-                              (int(period[1]), *map(float, period.groups()[1:])),
-                              strict=True)) if period else None
+                      int(match[5] or -1), float(match[6] or 'nan')), strict=True)) \
+        if match else None
+    def stats(pattern: re.Pattern) -> dict | None:
+        found = pattern.search(output)
+        return dict(zip(('samples', 'p50_ms', 'p99_ms', 'max_ms'),
+                        (int(found[1]), *map(float, found.groups()[1:])),
+                        strict=True)) if found else None
+
+    fallback = FALLBACK.search(output)
     diag = seen['diagnostics']
     return {'stats': seen['stats'], 'plant': plant, 'exit_code': code,
-            'command_period': command_period,
+            'command_period': stats(COMMAND_PERIOD),
+            'feedforward_latency': stats(LATENCY),
+            'fallback_steps': [int(fallback[1]), int(fallback[2])] if fallback else None,
             'learner_tick_us': {k: float(diag[f'update_time_{k}_us'])
                                 for k in ('p50', 'p99', 'max') if f'update_time_{k}_us' in diag},
             'traceback': 'Traceback' in output,
@@ -137,13 +147,21 @@ def main(argv: list[str] | None = None) -> int:
         share = plant['overruns'] / max(plant['steps'], 1)
         print(f'puma_sim: {plant["steps"]} steps, {plant["overruns"]} deadline overruns '
               f'({100 * share:.1f} %), max {plant["max_late_ms"]:.2f} ms late, '
-              f'{plant["skipped"]} steps skipped, {plant["misses"]} steps > 1 ms late')
+              f'{plant["skipped"]} steps skipped, {plant["misses"]} steps > 1 ms late, '
+              f'step work mean {plant["work_ms"]:.3f} ms')
     else:
         print('puma_sim: no summary line in the launch output')
-    cp = result['command_period']
-    if cp:
-        print(f'controller command period (wall, {cp["intervals"]} intervals): p50 '
-              f'{cp["p50_ms"]:.3f} ms, p99 {cp["p99_ms"]:.3f} ms, max {cp["max_ms"]:.1f} ms')
+    for key, what in (('command_period', 'controller command period (wall)'),
+                      ('feedforward_latency', 'feedforward latency, /reference (and the '
+                       'joint state of that step) to its /feedforward (wall)')):
+        cp = result[key]
+        if cp:
+            print(f'{what}, {cp["samples"]} samples: p50 {cp["p50_ms"]:.3f} ms, p99 '
+                  f'{cp["p99_ms"]:.3f} ms, max {cp["max_ms"]:.1f} ms')
+    if result['fallback_steps']:
+        used, total = result['fallback_steps']
+        print(f'control steps fed forward by the a-priori model (learner late or absent): '
+              f'{used} of {total}')
     tick = result['learner_tick_us']
     if tick:
         print('learner tick (last 1000): ' + ', '.join(f'{k} {v:.0f} µs' for k, v in tick.items()))

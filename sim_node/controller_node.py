@@ -92,6 +92,12 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
             self.period_ns = self.component.period_ns
             self.last_ns: int | None = None
             self.command_period = PeriodStats()
+            # wall time from publishing a /reference to receiving its /feedforward (the
+            # learner's answer; in the graph the reference and the joint state of the same
+            # step are published together, so it is also the joint state's age)
+            self.feedforward_latency = PeriodStats()
+            self._reference_sent: dict[int, float] = {}
+            self.steps = 0
             self.undecodable = 0
             t = self.types
             if subscribe:
@@ -143,7 +149,10 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
 
         def receive_feedforward(self, msg: Any) -> None:
             """Give a ``/feedforward`` message (rosbags) to the component and the fallback."""
-            self.last_feedforward_s = time.monotonic()
+            self.last_feedforward_s = now = time.monotonic()
+            sent = self._reference_sent.pop(time_to_ns(msg.header.stamp), None)
+            if sent is not None:
+                self.feedforward_latency.record(now - sent)
             self.component.receive('/feedforward', msg)
             if self.fallback is not None:
                 self.fallback.observe(msg)
@@ -189,12 +198,25 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
             for topic, msg in produced:
                 if topic == '/effort_controller/commands':
                     self.command_period.tick()
+                    self.steps += 1
+                elif topic == '/reference':
+                    sent = self._reference_sent
+                    if len(sent) > 100:  # unanswered ones (no learner)
+                        sent.pop(min(sent))
+                    sent[time_to_ns(msg.header.stamp)] = time.monotonic()
                 if not ra.publish_while_ok(self, self.pubs[topic], ra.serialized(msg)):
                     return False
             return True
 
         def destroy_node(self) -> None:
-            self.get_logger().info(self.command_period.summary('command'))
+            log = self.get_logger()
+            log.info(self.command_period.summary('command period'))
+            log.info(self.feedforward_latency.summary('feedforward latency (reference to '
+                                                      'feedforward, wall)'))
+            if self.fallback is not None:
+                log.info(f'feedforward fallback: {self.fallback.model_steps} of {self.steps} '
+                         f'control steps on the a-priori model, '
+                         f'{self.fallback.switches_to_model} switches to it')
             super().destroy_node()
 
     return ControllerNode()

@@ -90,6 +90,7 @@ class FeedforwardFallback:
         self._switch_ns: int | None = None
         self.active = False  # True while the model (not the learner) feeds forward
         self.switches_to_model = 0
+        self.model_steps = 0  # control steps fed forward by the model
         self.switches_to_learner = 0
 
     def model_torque(self, t_ns: int) -> np.ndarray:
@@ -121,6 +122,7 @@ class FeedforwardFallback:
             self._learned = {t: v for t, v in self._learned.items() if t > t_ns}
         if learned is None:
             tau = self.model_torque(t_ns)
+            self.model_steps += 1
             if not self.active:
                 self.active = True
                 self.switches_to_model += 1

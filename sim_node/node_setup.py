@@ -162,7 +162,8 @@ class PeriodStats:
     Wall-clock intervals between calls of :meth:`tick` (e.g. command publishes), last ``size``.
 
     ``summary()`` gives the count and the p50/p99/max interval in ms: the period jitter of a
-    1 kHz loop. ``clock`` is injectable for tests.
+    1 kHz loop (:meth:`record` adds a measured interval, e.g. a latency, instead). ``clock`` is
+    injectable for tests.
     """
 
     def __init__(self, size: int = 10_000, clock: Callable[[], float] = monotonic) -> None:
@@ -178,9 +179,13 @@ class PeriodStats:
         """Record the interval since the previous call (nothing at the first call)."""
         now = self.clock()
         if self._last is not None:
-            self._ring[self.count % self._ring.size] = now - self._last
-            self.count += 1
+            self.record(now - self._last)
         self._last = now
+
+    def record(self, seconds: float) -> None:
+        """Record one interval (s) directly (e.g. a latency measured elsewhere)."""
+        self._ring[self.count % self._ring.size] = seconds
+        self.count += 1
 
     def percentiles_ms(self) -> tuple[float, float, float]:
         """Return (p50, p99, max) of the recorded intervals in ms (zeros when none)."""
@@ -191,7 +196,7 @@ class PeriodStats:
         return 1e3 * float(p50), 1e3 * float(p99), 1e3 * float(recent.max())
 
     def summary(self, what: str) -> str:
-        """Return ``'<what> period over N intervals: p50 ... ms, p99 ... ms, max ... ms'``."""
+        """Return ``'<what> over N samples: p50 ... ms, p99 ... ms, max ... ms'``."""
         p50, p99, top = self.percentiles_ms()
-        return (f'{what} period over {min(self.count, self._ring.size)} intervals: '
+        return (f'{what} over {min(self.count, self._ring.size)} samples: '
                 f'p50 {p50:.3f} ms, p99 {p99:.3f} ms, max {top:.3f} ms')

@@ -368,6 +368,31 @@ def test_deadline_loop_keeps_absolute_deadlines_and_counts_overruns():
     expected[6] = 5e-3 + 1.5e-3          # the step after an overrun starts at once
     assert np.allclose(starts, expected, atol=1e-9)  # then back on the grid, no drift
     assert loop.max_late == pytest.approx(0.5e-3)
+    assert loop.misses == 0                          # 0.5 ms late: not a missed step
+    assert loop.busy == pytest.approx(sum(durations))  # the step work, from the clock
+    assert loop.max_busy == pytest.approx(0.0015)
+    assert 'stopped after 12 steps, 1 overruns' in loop.summary()
+    loop, _ = _run_loop([0.0002, 0.0025, 0.0002])
+    # the long step ends 1.5 ms after its deadline (a miss), the next one still 0.7 ms late
+    assert (loop.overruns, loop.misses) == (2, 1)
+
+
+def test_period_stats_percentiles_of_the_intervals():
+    times = iter([0.0, 0.001, 0.002, 0.0035, 0.0045])
+    stats = node_setup.PeriodStats(size=3, clock=lambda: next(times))
+    assert stats.percentiles_ms() == (0.0, 0.0, 0.0)
+    for _ in range(5):
+        stats.tick()
+    # intervals 1, 1, 1.5, 1 ms; the ring keeps the last three (1.5 overwrote nothing, the
+    # fourth replaced the first): {1.0, 1.5, 1.0}
+    p50, p99, top = stats.percentiles_ms()
+    assert (p50, top) == pytest.approx((1.0, 1.5))
+    assert p99 == pytest.approx(np.percentile([1.0, 1.5, 1.0], 99))
+    assert stats.count == 4 and 'over 3 samples' in stats.summary('command period')
+    stats.record(0.010)
+    assert stats.percentiles_ms()[2] == pytest.approx(10.0)
+    with pytest.raises(ValueError, match='size'):
+        node_setup.PeriodStats(size=0)
 
 
 def test_deadline_loop_resynchronises_after_a_stall():
