@@ -172,6 +172,7 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
             produced: list[tuple[str, Any]] = []
             fallback = self.fallback
             for t_ns in range(first, grid + 1, self.period_ns):
+                self.steps += 1
                 if fallback is not None:
                     switches = fallback.switches_to_model
                     fallback.before_update(t_ns)
@@ -198,7 +199,6 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
             for topic, msg in produced:
                 if topic == '/effort_controller/commands':
                     self.command_period.tick()
-                    self.steps += 1
                 elif topic == '/reference':
                     sent = self._reference_sent
                     if len(sent) > 100:  # unanswered ones (no learner)

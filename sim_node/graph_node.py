@@ -85,6 +85,7 @@ class LearnerThread:
         self.node = node
         self.deliver = deliver
         self.ticks_merged = 0
+        self.done = 0  # ticks finished (their feedforward handed to ``deliver``)
         self._cond = threading.Condition()
         self._messages: list[tuple[str, Any]] = []
         self._due: int | None = None
@@ -113,6 +114,7 @@ class LearnerThread:
             for topic, msg in self.node.tick(now, messages):
                 if topic == FEEDFORWARD:
                     self.deliver(msg)
+            self.done += 1
 
     def stop(self) -> None:
         """End the thread (after the tick it may be running)."""
@@ -139,11 +141,12 @@ def build_graph(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
     if with_learner:
         learner = learner_node.make_node(rclpy_node, qos_sensor, srv, set_result,
                                          parameter_type, subscribe=False)
-        ticker = LearnerThread(learner, feedforward.append)
+        ticker = learner.ticker = LearnerThread(learner, feedforward.append)
         learner_period = learner.period_ns
 
-    def on_step(now_ns: int, produced: list[tuple[str, Any]]) -> None:
-        # On the plant thread, right after the plant's step at now_ns (its messages are out).
+    def on_step(sim: Any, now_ns: int, produced: list[tuple[str, Any]]) -> None:
+        # On the plant thread, right after the plant's step at now_ns (its messages are out);
+        # sim is the puma_sim node (this may run before make_node below has returned).
         while feedforward:
             controller.receive_feedforward(feedforward.popleft())
         for topic, msg in produced:

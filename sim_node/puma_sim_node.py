@@ -63,13 +63,14 @@ LEARNER_WAIT_S = 15.0
 
 
 def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
-              on_step: Callable[[int, list[tuple[str, Any]]], None] | None = None) -> Any:
+              on_step: Callable[[Any, int, list[tuple[str, Any]]], None] | None = None) -> Any:
     """
     Build the simulator node from the rclpy pieces passed in (keeps this module lazy).
 
-    ``on_step(now_ns, produced)``, if given (the one-process ``graph``), is called on the plant
-    thread after each step with the step's time and messages; the node then subscribes to no
-    commands (the caller gives them to ``node.plant.receive``) and starts at once.
+    ``on_step(node, now_ns, produced)``, if given (the one-process ``graph``), is called on the
+    plant thread after each step with this node, the step's time and messages (it may run before
+    ``make_node`` returns); the node then subscribes to no commands (the caller gives them to
+    ``node.plant.receive``).
     """
 
     class PumaSimNode(rclpy_node):
@@ -166,7 +167,7 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
                     self.stop.set()  # the context is gone (Ctrl-C): end the loop quietly
                     return
             if on_step is not None:
-                on_step(now, out)
+                on_step(self, now, out)
 
         def destroy_node(self) -> None:
             self.stop.set()

@@ -1034,3 +1034,72 @@ def test_schemas_match_the_nodes_under_test():
         assert key in LEARNER_SCHEMA
     assert {'kp', 'control', 'rate_hz'} <= set(CONTROLLER_SCHEMA.specs)
     assert {'command_timeout', 'rate_hz', 'substeps'} <= set(PUMA_SIM_SCHEMA.specs)
+
+
+# ------------------------------------------------------------------ the one-process graph
+class _ControllerWithFallback:
+    """The controller component behind its FeedforwardFallback, for the runner (the twin)."""
+
+    def __init__(self, component, fallback):
+        self.component, self.fallback = component, fallback
+        self.inputs, self.outputs = component.inputs, component.outputs
+        self.period_ns = component.period_ns
+
+    def receive(self, topic, msg):
+        self.component.receive(topic, msg)
+        if topic == '/feedforward':
+            self.fallback.observe(msg)
+
+    def update(self, now_ns):
+        self.fallback.before_update(now_ns)
+        return self.component.update(now_ns)
+
+
+class _ListRecorder:
+    def __init__(self):
+        self.messages = []
+
+    def write(self, topic, msg, log_time_ns):
+        self.messages.append((topic, msg))
+
+
+def test_graph_publishes_what_the_runner_computes_in_one_process(ros, monkeypatch):
+    """The graph's direct calls give the runner's messages, byte for byte, on every topic."""
+    from sim_node import graph_node
+    from sim_node.runner import Runner
+
+    monkeypatch.setattr(node_setup, 'DeadlineLoop', GatedLoop)
+    nodes = graph_node.build_graph(node_base(**FAST, **IDEAL_SIM), SENSOR_QOS, SRV,
+                                   SetParametersResult, ParameterType)
+    sim, learner, ctrl = nodes
+    assert [n.fake_name for n in nodes] == ['puma_sim', 'learner', 'controller']
+    assert not sim.fake_subs and not learner.fake_subs and not ctrl.fake_subs  # direct calls
+    try:
+        deadline = time.monotonic() + 10.0
+        for k in range(60):
+            if k:
+                sim.loop.advance()
+            # let the learner thread finish its tick (the runner's order: it answers at once)
+            while k % 10 == 0 and learner.ticker.done < k // 10 + 1:
+                assert time.monotonic() < deadline, 'the learner thread is stuck'
+                time.sleep(1e-4)
+    finally:
+        for node in nodes:
+            node.destroy_node()
+    assert not sim.thread.is_alive() and all(n.fake_destroyed for n in nodes)
+    # the truth: the in-process runner with the same components (and the same fallback)
+    twin_ctrl = node_setup.build_controller_component(ctrl.params)
+    recorder = _ListRecorder()
+    runner = Runner([node_setup.build_plant_component(sim.params),
+                     _ControllerWithFallback(twin_ctrl, FeedforwardFallback(
+                         twin_ctrl, controller_a_priori_model(ctrl.params))),
+                     twin_of(learner)[0]], recorder=recorder)
+    runner.run(60)
+    sources = {'/joint_states': sim, '/clock': sim, '/effort_controller/commands': ctrl,
+               '/reference': ctrl, '/feedforward': learner}
+    for topic, node in sources.items():
+        want = [rm.serialize(m) for t, m in recorder.messages if t == topic]
+        assert [cdr(m) for m in node.sent(topic)] == want, topic
+        assert node.fake_pubs[topic].raw == len(want) > 0  # all sent as CDR bytes
+    assert learner.component.ticks == 6 and ctrl.fallback.switches_to_learner == 1
+    assert 'stopped after 60 steps' in sim.fake_logger.text('info')
