@@ -92,6 +92,7 @@ def run(seconds: float, warmup: float, record: bool, sim_time: bool = False,
                      (int(match[1]), int(match[2]), float(match[3]), int(match[4]),
                       int(match[5] or -1), float(match[6] or 'nan')), strict=True)) \
         if match else None
+
     def stats(pattern: re.Pattern) -> dict | None:
         found = pattern.search(output)
         return dict(zip(('samples', 'p50_ms', 'p99_ms', 'max_ms'),

@@ -130,8 +130,8 @@ def main(argv: list[str] | None = None) -> int:
                 basis = [int(diag.get(f'joint{j}_basis_size', -1)) for j in range(1, 7)]
                 rates = {t: s['rate_hz'] for t, s in seen['stats'].items()}
                 rows.append((t_min, rss, basis, int(diag.get('rejected_total', -1))))
-                print(f'{t_min:6.1f} ' + ' '.join(f'{rss.get(n, float("nan")):12.1f}'
-                                                    for n in NAMES)
+                columns = ' '.join(f'{rss.get(n, float("nan")):12.1f}' for n in NAMES)
+                print(f'{t_min:6.1f} {columns}'
                       + f' {",".join(map(str, basis)):>20s} {rows[-1][3]:8d} '
                       f'{rates.get("/joint_states", 0.0):7.0f} '
                       f'{rates.get("/feedforward", 0.0):6.1f}', flush=True)

@@ -1056,6 +1056,8 @@ class _ControllerWithFallback:
 
 
 class _ListRecorder:
+    """Keep what the runner records, in order."""
+
     def __init__(self):
         self.messages = []
 
