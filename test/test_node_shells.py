@@ -1105,3 +1105,35 @@ def test_graph_publishes_what_the_runner_computes_in_one_process(ros, monkeypatc
         assert node.fake_pubs[topic].raw == len(want) > 0  # all sent as CDR bytes
     assert learner.component.ticks == 6 and ctrl.fallback.switches_to_learner == 1
     assert 'stopped after 60 steps' in sim.fake_logger.text('info')
+
+
+def test_graph_without_learner_takes_feedforward_from_the_topic(ros, monkeypatch):
+    from sim_node import graph_node
+
+    monkeypatch.setattr(node_setup, 'DeadlineLoop', GatedLoop)
+    nodes = graph_node.build_graph(node_base(**IDEAL_SIM), SENSOR_QOS, SRV, SetParametersResult,
+                                   ParameterType, with_learner=False)
+    sim, ctrl = nodes
+    try:
+        assert [n.fake_name for n in nodes] == ['puma_sim', 'controller']
+        assert set(ctrl.fake_subs) == {'/feedforward'} and not sim.fake_subs
+        deadline = time.monotonic() + 5.0
+        while sim.loop.steps < 1:
+            assert time.monotonic() < deadline
+            time.sleep(1e-4)
+        (ref,) = ctrl.sent('/reference')
+        parsed = rm.parse_joint_trajectory(ra.to_rosbags(ref, rm.JOINT_TRAJECTORY), NAMES)
+        answer = rm.joint_trajectory(parsed.stamp_ns, NAMES, parsed.times_from_start_ns,
+                                     parsed.positions, efforts=np.full_like(parsed.positions, 0.5))
+        ctrl.deliver('/feedforward', rclpy_msg(answer))  # queued for the plant thread
+        sim.loop.advance(3)
+        assert ctrl.fallback.switches_to_learner == 1  # the learned torque arrived and is used
+        # step 0 ran on the model; from step 1 the learned 0.5 N·m, ramped in from the model's
+        # torque at step 0: at step 3 the difference is still (1 - 2 ms / ramp) of it
+        left = 1 - 2 * MS / ctrl.fallback.ramp_ns
+        want = 0.5 + (ctrl.fallback.model_torque(0) - 0.5) * left
+        assert np.allclose(ctrl.component.last_tau_ff, want, rtol=0, atol=1e-9)
+    finally:
+        for node in nodes:
+            node.destroy_node()
+    assert not sim.thread.is_alive()
