@@ -39,6 +39,8 @@ under gravity while the other nodes start. The executor thread delivers
 ``/effort_controller/commands`` to the component, which applies the newest command and zero
 torque, with a warning, when commands stop for longer than ``command_timeout``. The plant is the
 runner's (`scenario.build_plant`): the realistic world by default, with its I/O latency.
+Messages go out and come in as CDR bytes (rclpy's raw publish/subscribe), and the plant thread
+runs at nice ``loop_nice`` (−10) so that it does not wait behind other processes for a CPU.
 Parameters: the ``puma_sim`` section (``PUMA_SIM_SCHEMA``), declared with descriptors and
 validated (exit code 1 on a bad value). rclpy is imported only in ``main``.
 """
