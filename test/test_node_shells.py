@@ -63,7 +63,8 @@ from inverse_dynamics_learner.learner_config import LEARNER_SCHEMA
 import numpy as np
 import pytest
 from sim_node import controller_node, node_setup, puma_sim_node
-from sim_node.scenario import CONTROLLER_SCHEMA, PUMA_SIM_SCHEMA
+from sim_node.feedforward_fallback import FeedforwardFallback
+from sim_node.scenario import controller_a_priori_model, CONTROLLER_SCHEMA, PUMA_SIM_SCHEMA
 from sim_node.worlds import world_overrides
 
 Nodetype = ra.Nodetype
@@ -278,13 +279,21 @@ class FakeClock:
         return types.SimpleNamespace(nanoseconds=self.ns)
 
 
+def _typename(cls):
+    return next(n for n, c in FAKE.items() if c is cls)
+
+
 class FakePublisher:
-    """Keep what is published; refuse other message classes like rclpy."""
+    """Keep what is published; refuse other message classes like rclpy; bytes are CDR."""
 
     def __init__(self, msg_type, topic, qos):
         self.msg_type, self.topic, self.qos, self.sent = msg_type, topic, qos, []
+        self.raw = 0
 
     def publish(self, msg):
+        if isinstance(msg, bytes):  # rclpy's publish_raw: the subscribers get these bytes
+            self.raw += 1
+            msg = rclpy_msg(rm.deserialize(msg, _typename(self.msg_type)))
         if not isinstance(msg, self.msg_type):  # rclpy's Publisher.publish does the same
             raise TypeError(f'Expected {self.msg_type.__name__}, got {type(msg).__name__}')
         self.sent.append(msg)
@@ -389,10 +398,10 @@ class FakeNode:
         return self.fake_pubs[topic]
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, *,
-                            callback_group=None):
+                            callback_group=None, raw=False):
         assert msg_type in FAKE.values() and topic not in self.fake_subs
         self.fake_subs[topic] = types.SimpleNamespace(
-            msg_type=msg_type, callback=callback, qos=self._qos(qos_profile))
+            msg_type=msg_type, callback=callback, qos=self._qos(qos_profile), raw=raw)
         return self.fake_subs[topic]
 
     def create_service(self, srv_type, srv_name, callback, *, qos_profile=None,
@@ -425,6 +434,8 @@ class FakeNode:
     def deliver(self, topic, msg):
         sub = self.fake_subs[topic]
         assert isinstance(msg, sub.msg_type)
+        if sub.raw:  # rclpy's raw subscription: the serialised message (CDR bytes)
+            msg = rm.serialize(ra.to_rosbags(msg, _typename(sub.msg_type)))
         sub.callback(msg)
 
     def call(self, service, request):
@@ -512,24 +523,28 @@ def twin_of(node):
 
 def drive(node, ticks, k0=0, twin=None):
     """
-    Feed ``ticks`` learner periods (10 joint states + a reference each) and fire the timer.
+    Feed ``ticks`` learner periods (p joint states + a reference each); each ends with a tick.
 
-    ``twin`` (a component) gets the same messages and updates; returns (next step index, the
-    twin's outputs).
+    The joint states of steps k+1..k+p; the last one's stamp is the next multiple of the
+    learner period, which makes the node tick at that time with everything queued.
+    ``twin`` (a component) gets the same messages and updates at the same times; returns
+    (next step index, the twin's outputs).
     """
+    p = node.period_ns // MS
     outs = []
     for i in range(ticks):
-        k = k0 + 10 * i
-        for msg in joint_states(k, k + 10):
+        k = k0 + p * i
+        states = joint_states(k + 1, k + p + 1)
+        for msg in states[:-1]:
             node.deliver('/joint_states', rclpy_msg(msg))
-            if twin is not None:
-                twin.receive('/joint_states', msg)
-        node.deliver('/reference', rclpy_msg(reference(k + 9)))
-        node.tick((k + 9) * MS)
+        node.deliver('/reference', rclpy_msg(reference(k + p - 1)))
+        node.deliver('/joint_states', rclpy_msg(states[-1]))  # stamp (k + p) ms: the tick
         if twin is not None:
-            twin.receive('/reference', reference(k + 9))
-            outs += twin.update((k + 9) * MS)
-    return k0 + 10 * ticks, outs
+            for msg in states:
+                twin.receive('/joint_states', msg)
+            twin.receive('/reference', reference(k + p - 1))
+            outs += twin.update((k + p) * MS)
+    return k0 + p * ticks, outs
 
 
 def diag_values(msg):
@@ -543,9 +558,12 @@ def test_learner_node_declares_and_wires_what_the_docs_say(ros, tmp_path):
     writable = {n for n, d in node.fake_descriptors.items() if not d.read_only}
     assert writable == set(learner_node.WRITABLE)
     assert node.get_parameter('update_rate_hz').value == 50.0      # the override won
-    assert node.fake_timers[0].period_ns == 20 * MS == node.component.period_ns
-    assert node.fake_subs['/joint_states'].qos is SENSOR_QOS
+    # no timer: the joint-state stamps drive the ticks
+    assert not node.fake_timers and node.period_ns == 20 * MS == node.component.period_ns
+    qos = node.fake_subs['/joint_states'].qos
+    assert (qos.reliability, qos.depth) == ('best_effort', 100)  # sensor QoS, deeper
     assert node.fake_subs['/reference'].qos == 10
+    assert node.fake_subs['/joint_states'].raw and node.fake_subs['/reference'].raw
     assert node.fake_subs['/joint_states'].msg_type is FAKE[rm.JOINT_STATE]
     assert set(node.fake_pubs) == {'/feedforward', '/learner/diagnostics'}
     assert {n: s.srv_type for n, s in node.fake_services.items()} == {
@@ -560,7 +578,7 @@ def test_learner_node_publishes_exactly_what_the_component_predicts(ros, tmp_pat
     twin, _ = twin_of(node)
     _, outs = drive(node, 30, twin=twin)
     ffs = node.sent('/feedforward')
-    assert len(ffs) == 30
+    assert len(ffs) == 30 == node.fake_pubs['/feedforward'].raw  # sent as CDR bytes
     want = [m for topic, m in outs if topic == '/feedforward']
     assert [cdr(m) for m in ffs] == [rm.serialize(m) for m in want]
     assert node.component.samples_learned == twin.samples_learned >= 25
@@ -659,7 +677,7 @@ def test_parameter_changes_are_applied_or_refused_whole(ros, tmp_path):
     # nothing of a refused change is applied, not even the valid half of the atomic one
     assert not node.component.learning_enabled and node.params['save_path'] == str(new_path)
     assert node.get_parameter('learning_enabled').value is False
-    assert node.fake_timers[0].period_ns == 10 * MS
+    assert node.period_ns == 10 * MS
     assert node.set_parameters([Parameter('learning_enabled', value=True)])[0].successful
     drive(node, 5, k)
     assert node.component.samples_learned == learned + 5
@@ -678,7 +696,8 @@ def test_malformed_messages_are_counted_in_the_published_diagnostics(ros, tmp_pa
     node.deliver('/joint_states', with_nan)
     node.deliver('/reference', renamed)
     n_ff = len(node.sent('/feedforward'))
-    node.tick(2_000 * MS)                       # > 1 s after the first diagnostics
+    # a good joint state > 1 s later: a tick, with the diagnostics due
+    node.deliver('/joint_states', rclpy_msg(joint_states(2_000, 2_001)[0]))
     assert len(node.sent('/feedforward')) == n_ff  # the bad reference was not answered
     values, level = diag_values(node.sent('/learner/diagnostics')[-1])
     assert level == b'\x01' and values['rejected_total'] == '3'
@@ -704,20 +723,28 @@ def make_controller(**overrides):
     return controller_node.make_node(node_base(**overrides), SENSOR_QOS, ParameterType)
 
 
+def twin_controller(node):
+    """Return the node's controller component and fallback, from the ROS-free builders."""
+    twin = node_setup.build_controller_component(node.params)
+    return twin, FeedforwardFallback(twin, controller_a_priori_model(node.params))
+
+
 def test_controller_node_publishes_reference_and_commands_like_its_component(ros):
     node = make_controller()
-    assert node.fake_subs['/joint_states'].qos is SENSOR_QOS
+    qos = node.fake_subs['/joint_states'].qos
+    assert (qos.reliability, qos.depth) == ('best_effort', 20)  # sensor QoS, deeper
+    assert node.fake_subs['/joint_states'].raw and node.fake_subs['/feedforward'].raw
     assert set(node.fake_pubs) == {'/reference', '/effort_controller/commands'}
-    assert node.fake_timers[0].period_ns == 1 * MS
-    twin = node_setup.build_controller_component(node.params)
+    assert not node.fake_timers  # driven by /joint_states, no timer, no /clock
+    twin, fallback = twin_controller(node)
     plant = node_setup.build_plant_component({**PUMA_SIM_SCHEMA.defaults(), **IDEAL_SIM},
                                              node.params)
     expected = {'/reference': [], '/effort_controller/commands': []}
     for k in range(25):
         (_, js), _clock = plant.update(k * MS)
-        node.deliver('/joint_states', rclpy_msg(js))
+        node.deliver('/joint_states', rclpy_msg(js))  # runs the control step at its stamp
         twin.receive('/joint_states', js)
-        node.tick(k * MS + 300_000)             # timers fire a bit after the grid point
+        fallback.before_update(k * MS)
         for topic, msg in twin.update(k * MS):
             expected[topic].append(msg)
             if topic == '/reference':           # answer like the learner: constant torque
@@ -727,50 +754,60 @@ def test_controller_node_publishes_reference_and_commands_like_its_component(ros
                     efforts=np.full_like(ff.positions, 0.25))
                 node.deliver('/feedforward', rclpy_msg(answer))
                 twin.receive('/feedforward', answer)
+                fallback.observe(answer)
             else:
                 plant.receive('/effort_controller/commands', msg)
     for topic, msgs in expected.items():
         assert [cdr(m) for m in node.sent(topic)] == [rm.serialize(m) for m in msgs]
     assert len(node.sent('/reference')) == 3 and len(node.sent('/effort_controller/commands')) \
         == 25
-    # only t = 0 lacks feedforward: the answer to the first reference arrives after it
-    assert node.component.feedforward_missing == twin.feedforward_missing == 1
+    assert node.fake_pubs['/effort_controller/commands'].raw == 25  # sent as CDR bytes
+    # only t = 0 lacks learned feedforward (the answer to the first reference arrives after
+    # it): the model stood in for it, then the learned torque took over
+    assert (node.fallback.switches_to_model, node.fallback.switches_to_learner) == (1, 1)
+    assert node.component.feedforward_missing == twin.feedforward_missing == 0
     assert np.array_equal(np.array(node.sent('/effort_controller/commands')[-1].data),
                           twin.last_tau)
 
 
+def _state_at(stamp_ns):
+    return rm.joint_state(stamp_ns, NAMES, np.full(6, 1e-9 * stamp_ns), np.zeros(6),
+                          np.zeros(6))
+
+
 def test_controller_node_catches_up_missed_grid_points_in_order(ros):
     node = make_controller()
-    twin = node_setup.build_controller_component(node.params)
-    js = joint_states(0, 1)[0]
-    node.deliver('/joint_states', rclpy_msg(js))
-    twin.receive('/joint_states', js)
-    grid = []
-    for now, first, last in ((0, 0, 0), (5 * MS + 300_000, 1, 5), (5 * MS + 900_000, 1, 0),
-                             (1000 * MS, 1000 - controller_node.MAX_CATCH_UP + 1, 1000)):
+    twin, fallback = twin_controller(node)
+    grid, want = [], []
+    for stamp, first, last in ((0, 0, 0), (5 * MS + 300_000, 1, 5), (5 * MS + 900_000, 1, 0),
+                               (1000 * MS, 1000 - controller_node.MAX_CATCH_UP + 1, 1000)):
         before = len(node.sent('/effort_controller/commands'))
-        node.tick(now)
+        node.deliver('/joint_states', rclpy_msg(_state_at(stamp)))
+        twin.receive('/joint_states', _state_at(stamp))
         assert len(node.sent('/effort_controller/commands')) - before == max(last - first + 1, 0)
+        for k in range(first, last + 1):
+            fallback.before_update(k * MS)
+            want += [m for topic, m in twin.update(k * MS)
+                     if topic == '/effort_controller/commands']
         grid += list(range(first, last + 1))
-    want = [m for k in grid for topic, m in twin.update(k * MS)
-            if topic == '/effort_controller/commands']
     got = node.sent('/effort_controller/commands')
     assert [cdr(m) for m in got] == [rm.serialize(m) for m in want]
     stamps = [rm.time_to_ns(ra.to_rosbags(m, rm.JOINT_TRAJECTORY).header.stamp)
               for m in node.sent('/reference')]
     assert stamps == [k * MS for k in grid if k % 10 == 0]   # no reference skipped or repeated
+    # a rejected joint state (stamp not increasing) does not move the control time
+    node.deliver('/joint_states', rclpy_msg(_state_at(999 * MS)))
+    assert len(node.sent('/effort_controller/commands')) == len(want)
 
 
 def test_controller_node_survives_a_non_finite_torque_and_sends_nothing(ros):
     node = make_controller()
-    js = joint_states(0, 1)[0]
-    node.deliver('/joint_states', rclpy_msg(js))
     node.component.kp[0] = np.inf          # e.g. an overflow in the control law
-    node.tick(0)
+    node.deliver('/joint_states', rclpy_msg(_state_at(0)))
     assert node.sent('/effort_controller/commands') == []
     assert 'no command at t = 0.000 s' in node.fake_logger.text('error')
     node.component.kp[0] = 1.0
-    node.tick(1 * MS)
+    node.deliver('/joint_states', rclpy_msg(_state_at(1 * MS)))
     assert len(node.sent('/effort_controller/commands')) == 1
 
 
@@ -921,8 +958,27 @@ def fake_rclpy(ros, monkeypatch):
         for k in range(3):
             if node.fake_timers:
                 node.tick(k * 10 * MS)
+        if '/joint_states' in node.fake_subs:  # the learner and the controller follow these
+            for msg in joint_states(1, 31):
+                node.deliver('/joint_states', rclpy_msg(msg))
         time.sleep(0.02)
         raise KeyboardInterrupt
+
+    class SingleThreadedExecutor:
+        """rclpy.executors.SingleThreadedExecutor: spins its (here: one) node like ``spin``."""
+
+        def __init__(self):
+            self.nodes = []
+
+        def add_node(self, node):
+            self.nodes.append(node)
+
+        def spin(self):
+            (node,) = self.nodes
+            spin(node)
+
+        def shutdown(self, timeout_sec=None):
+            pass
 
     def init(args=None):
         state.overrides = _parse_ros_args(args)
@@ -935,7 +991,8 @@ def fake_rclpy(ros, monkeypatch):
         'rclpy.node': {'Node': Node},
         'rclpy.qos': {'qos_profile_sensor_data': SENSOR_QOS},
         'rclpy.parameter': {'Parameter': Parameter},
-        'rclpy.executors': {'ExternalShutdownException': type('Ext', (Exception,), {})},
+        'rclpy.executors': {'ExternalShutdownException': type('Ext', (Exception,), {}),
+                            'SingleThreadedExecutor': SingleThreadedExecutor},
         'rclpy.logging': {'get_logger': lambda name: state.fatal},
         'std_srvs': {}, 'std_srvs.srv': vars(SRV),
     }
@@ -977,3 +1034,106 @@ def test_schemas_match_the_nodes_under_test():
         assert key in LEARNER_SCHEMA
     assert {'kp', 'control', 'rate_hz'} <= set(CONTROLLER_SCHEMA.specs)
     assert {'command_timeout', 'rate_hz', 'substeps'} <= set(PUMA_SIM_SCHEMA.specs)
+
+
+# ------------------------------------------------------------------ the one-process graph
+class _ControllerWithFallback:
+    """The controller component behind its FeedforwardFallback, for the runner (the twin)."""
+
+    def __init__(self, component, fallback):
+        self.component, self.fallback = component, fallback
+        self.inputs, self.outputs = component.inputs, component.outputs
+        self.period_ns = component.period_ns
+
+    def receive(self, topic, msg):
+        self.component.receive(topic, msg)
+        if topic == '/feedforward':
+            self.fallback.observe(msg)
+
+    def update(self, now_ns):
+        self.fallback.before_update(now_ns)
+        return self.component.update(now_ns)
+
+
+class _ListRecorder:
+    """Keep what the runner records, in order."""
+
+    def __init__(self):
+        self.messages = []
+
+    def write(self, topic, msg, log_time_ns):
+        self.messages.append((topic, msg))
+
+
+def test_graph_publishes_what_the_runner_computes_in_one_process(ros, monkeypatch):
+    """The graph's direct calls give the runner's messages, byte for byte, on every topic."""
+    from sim_node import graph_node
+    from sim_node.runner import Runner
+
+    monkeypatch.setattr(node_setup, 'DeadlineLoop', GatedLoop)
+    nodes = graph_node.build_graph(node_base(**FAST, **IDEAL_SIM), SENSOR_QOS, SRV,
+                                   SetParametersResult, ParameterType)
+    sim, learner, ctrl = nodes
+    assert [n.fake_name for n in nodes] == ['puma_sim', 'learner', 'controller']
+    assert not sim.fake_subs and not learner.fake_subs and not ctrl.fake_subs  # direct calls
+    try:
+        deadline = time.monotonic() + 10.0
+        for k in range(60):
+            if k:
+                sim.loop.advance()
+            # let the learner thread finish its tick (the runner's order: it answers at once)
+            while k % 10 == 0 and learner.ticker.done < k // 10 + 1:
+                assert time.monotonic() < deadline, 'the learner thread is stuck'
+                time.sleep(1e-4)
+    finally:
+        for node in nodes:
+            node.destroy_node()
+    assert not sim.thread.is_alive() and all(n.fake_destroyed for n in nodes)
+    # the truth: the in-process runner with the same components (and the same fallback)
+    twin_ctrl = node_setup.build_controller_component(ctrl.params)
+    recorder = _ListRecorder()
+    runner = Runner([node_setup.build_plant_component(sim.params),
+                     _ControllerWithFallback(twin_ctrl, FeedforwardFallback(
+                         twin_ctrl, controller_a_priori_model(ctrl.params))),
+                     twin_of(learner)[0]], recorder=recorder)
+    runner.run(60)
+    sources = {'/joint_states': sim, '/clock': sim, '/effort_controller/commands': ctrl,
+               '/reference': ctrl, '/feedforward': learner}
+    for topic, node in sources.items():
+        want = [rm.serialize(m) for t, m in recorder.messages if t == topic]
+        assert [cdr(m) for m in node.sent(topic)] == want, topic
+        assert node.fake_pubs[topic].raw == len(want) > 0  # all sent as CDR bytes
+    assert learner.component.ticks == 6 and ctrl.fallback.switches_to_learner == 1
+    assert 'stopped after 60 steps' in sim.fake_logger.text('info')
+
+
+def test_graph_without_learner_takes_feedforward_from_the_topic(ros, monkeypatch):
+    from sim_node import graph_node
+
+    monkeypatch.setattr(node_setup, 'DeadlineLoop', GatedLoop)
+    nodes = graph_node.build_graph(node_base(**IDEAL_SIM), SENSOR_QOS, SRV, SetParametersResult,
+                                   ParameterType, with_learner=False)
+    sim, ctrl = nodes
+    try:
+        assert [n.fake_name for n in nodes] == ['puma_sim', 'controller']
+        assert set(ctrl.fake_subs) == {'/feedforward'} and not sim.fake_subs
+        deadline = time.monotonic() + 5.0
+        while sim.loop.steps < 1:
+            assert time.monotonic() < deadline
+            time.sleep(1e-4)
+        (ref,) = ctrl.sent('/reference')
+        parsed = rm.parse_joint_trajectory(ra.to_rosbags(ref, rm.JOINT_TRAJECTORY), NAMES)
+        answer = rm.joint_trajectory(parsed.stamp_ns, NAMES, parsed.times_from_start_ns,
+                                     parsed.positions, efforts=np.full_like(parsed.positions, 0.5))
+        ctrl.deliver('/feedforward', rclpy_msg(answer))  # queued for the plant thread
+        sim.loop.advance(3)
+        assert ctrl.fallback.switches_to_learner == 1  # the learned torque arrived and is used
+        # step 0 ran on the model; from step 1 the learned 0.5 N·m, ramped in from the model's
+        # torque at step 0: at step 3 the difference is still (1 - 2 ms / ramp) of it
+        left = 1 - 2 * MS / ctrl.fallback.ramp_ns
+        want = 0.5 + (ctrl.fallback.model_torque(0) - 0.5) * left
+        assert np.allclose(ctrl.component.last_tau_ff, want, rtol=0, atol=1e-9)
+    finally:
+        for node in nodes:
+            node.destroy_node()
+    assert not sim.thread.is_alive()
