@@ -97,6 +97,7 @@ class _Build:
         self.prefixes = prefixes  # (output, x (d,), y, id) in feeding order
         self.prefix_pos = 0
         self.next_id = next_id
+        self.theta: np.ndarray | None = None  # adaptive prior's parameters for a refresh
 
 
 PriorFn = Callable[[np.ndarray], np.ndarray]
@@ -180,6 +181,14 @@ class SogpLearner:
         inside the breakaway band gives zero acceleration), so its label is no function of the
         GP input and only inflates the learned noise.  Defaults 0 (off: every label is
         learned; measured in docs/learner.md) and 0.04 s (half the default sample window).
+    prior_refresh_samples:
+        with an adaptive prior (``AdaptiveRigidBodyPrior``, attribute ``adaptive``), which
+        learns its parameters from every observed sample: every this many samples (and only
+        when no rebuild is pending) the prior's current estimate is taken as the new target and
+        every joint's model is rebuilt on the replay buffer against it (residuals recomputed
+        from the raw samples, the old BVs' targets corrected); the new prior and the rebuilt
+        GPs are swapped in together, so that the GP always models the residual of the prior it
+        is served with.  0 = never refresh.  Default 500 (5 s at 100 Hz).
 
     """
 
@@ -209,6 +218,7 @@ class SogpLearner:
         blas_threads: int | None = 1,
         stuck_velocity: float = 0.0,
         stuck_horizon: float = 0.04,
+        prior_refresh_samples: int = 500,
     ) -> None:
         limit_blas_threads(blas_threads)
         if isinstance(n_joints, bool) or int(n_joints) != n_joints or n_joints < 1:
@@ -242,7 +252,8 @@ class SogpLearner:
                 f'friction_features must be a velocity scale >= 0 rad/s, got {friction_features!r}'
             )
         for name, value, low in (('replay_size', replay_size, 0),
-                                 ('rebuild_updates_per_tick', rebuild_updates_per_tick, 1)):
+                                 ('rebuild_updates_per_tick', rebuild_updates_per_tick, 1),
+                                 ('prior_refresh_samples', prior_refresh_samples, 0)):
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
                 raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
         st = float(swap_threshold) if np.isscalar(swap_threshold) else float('nan')
@@ -299,6 +310,15 @@ class SogpLearner:
         self._build: _Build | None = None
         self._queued: dict[int, tuple[Kernel, float]] = {}  # joint -> (kernel, noise)
         self.gp.on_failure = self._on_gp_failure
+        # adaptive prior: raw samples in the replay buffer, refresh bookkeeping
+        self.adaptive_prior = bool(getattr(prior, 'adaptive', False))
+        self.prior_refresh_samples = int(prior_refresh_samples)
+        self._rb_x = np.zeros((self.replay_size if self.adaptive_prior else 0, d))
+        self._rb_t = np.zeros((self._rb_x.shape[0], n))
+        self._prior_fresh_id = 0  # replay residuals of older samples are against an old prior
+        self._prior_refresh_id = 0  # sample id at the last prior swap
+        self._refresh_theta: np.ndarray | None = None
+        self.n_prior_refreshes = 0
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -392,6 +412,11 @@ class SogpLearner:
         r = t - self._prior(X)[0]
         n = self.n_joints
         learn = self.learned_joints(X[0, n:2 * n], X[0, 2 * n:])
+        if self.adaptive_prior:
+            self.prior.update(X, t[None, :])
+            if self.replay_size:
+                i = self.gp.n_observed % self.replay_size
+                self._rb_x[i], self._rb_t[i] = X[0], t
         self._observe_scaled(self.gp_inputs(X)[0], r, learn)
 
     def _observe_scaled(self, z: np.ndarray, r: np.ndarray,
@@ -430,6 +455,10 @@ class SogpLearner:
         its optimiser.
         """
         self.n_ticks += 1
+        if (self.adaptive_prior and self.prior_refresh_samples and self.replay_size
+                and self._build is None and self._refresh_theta is None
+                and self.gp.n_observed - self._prior_refresh_id >= self.prior_refresh_samples):
+            self._start_prior_refresh()
         if self._build is not None or self._queued:
             self._advance_builds()
         if not self.adapt_hyperparameters:
@@ -459,6 +488,47 @@ class SogpLearner:
         self.gp.rebuild(j, kernel, noise, extra_X=Z, extra_y=r, extra_ids=ids)
         self.n_swaps[j] += 1
 
+    # ------------------------------------------------------------------ adaptive prior
+    def _start_prior_refresh(self) -> None:
+        """Queue every joint for a rebuild against the adaptive prior's current estimate."""
+        self._refresh_theta = self.prior.estimate()
+        for j in range(self.n_joints):
+            if j not in self._queued:
+                self._queued[j] = (self.gp.kernels[j], float(self.gp.noise[j]))
+
+    def _replay_residuals(self, rows: np.ndarray, ids: np.ndarray,
+                          theta: np.ndarray | None) -> np.ndarray:
+        """
+        Residuals (k, n) N·m of replay rows against the build's prior.
+
+        ``theta`` None: the serving prior (rows older than the last prior swap are recomputed
+        from the raw samples); else the adaptive prior with parameters ``theta`` (all rows).
+        """
+        R = self._rb_r[rows]
+        if not self.adaptive_prior:
+            return R
+        stale = np.ones(len(rows), bool) if theta is not None else ids < self._prior_fresh_id
+        if stale.any():
+            rs = rows[stale]
+            R = R.copy()
+            R[stale] = self._rb_t[rs] - self.prior.torques(self._rb_x[rs], theta)
+        return R
+
+    def _prior_delta(self, Z: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Return the serving prior minus the one with ``theta`` at GP inputs Z (k, d), N·m."""
+        X = self.scaling.inverse(Z[:, :self.n_inputs])
+        return self.prior.torques(X) - self.prior.torques(X, theta)
+
+    def _swap_prior(self, theta: np.ndarray) -> None:
+        """Serve the adaptive prior with ``theta``; the window's residuals follow it."""
+        used = self._win_id >= 0
+        if used.any():
+            self._win_r[used] += self._prior_delta(self._win_z[used], theta)
+        self.prior.adopt(theta)
+        self._prior_fresh_id = self.gp.n_observed
+        self._prior_refresh_id = self.gp.n_observed
+        self.n_prior_refreshes += 1
+
     # ------------------------------------------------------------------ rebuilds on the buffer
     def _oldest_replay_id(self) -> int:
         return max(self._rb_first_id, self.gp.n_observed - self.replay_size)
@@ -484,7 +554,9 @@ class SogpLearner:
             prefixes += [(j, bv[i], float(tg[i]), int(ids[i])) for i in np.flatnonzero(
                 ids < oldest)]
         self._queued = {}
-        return _Build(shadow, joints, prefixes, oldest)
+        build = _Build(shadow, joints, prefixes, oldest)
+        build.theta, self._refresh_theta = self._refresh_theta, None
+        return build
 
     def _on_gp_failure(self, j: int) -> None:
         """Joint j could not be repaired and was rebuilt from its BVs: rebuild it on the buffer."""
@@ -506,6 +578,8 @@ class SogpLearner:
             chunk = b.prefixes[b.prefix_pos:end]
             Y = np.zeros((len(chunk), self.n_joints))
             Y[:, j] = [p[2] for p in chunk]
+            if b.theta is not None:  # old BVs' targets: from the serving prior to the new one
+                Y[:, j] += self._prior_delta(np.array([p[1] for p in chunk]), b.theta)[:, j]
             b.shadow.update_batch(np.array([p[1] for p in chunk]), Y,
                                   np.array([p[3] for p in chunk]), outputs=[j])
             budget -= end - b.prefix_pos
@@ -518,19 +592,22 @@ class SogpLearner:
         if count > 0:  # only the joints being built: the shadow's other outputs are not used
             ids = np.arange(b.next_id, b.next_id + count, dtype=np.int64)
             rows = ids % self.replay_size
+            R = self._replay_residuals(rows, ids, b.theta)
             if self._rb_m[rows][:, b.joints].all():  # every label of those joints is learned
-                b.shadow.update_batch(self._rb_z[rows], self._rb_r[rows], ids, outputs=b.joints)
+                b.shadow.update_batch(self._rb_z[rows], R, ids, outputs=b.joints)
             else:  # some joints were stuck: per sample, only the labels that are learned
-                for i, sample_id in zip(rows, ids, strict=True):
+                for k, (i, sample_id) in enumerate(zip(rows, ids, strict=True)):
                     for j in b.joints:
                         if self._rb_m[i, j]:
-                            b.shadow.update_output(j, self._rb_z[i], float(self._rb_r[i, j]),
+                            b.shadow.update_output(j, self._rb_z[i], float(R[k, j]),
                                                    int(sample_id))
             b.next_id += count
         if b.prefix_pos == len(b.prefixes) and b.next_id >= newest:
             for j in b.joints:
                 self.gp.install_output(j, b.shadow, j)
                 self.n_swaps[j] += 1
+            if b.theta is not None:
+                self._swap_prior(b.theta)
             self._build = None
 
     def rebuild(self, joint: int | None = None) -> None:
@@ -590,6 +667,10 @@ class SogpLearner:
             'rebuilds_pending': len(self.builds_pending),
             'repairs': int(self.gp.n_repairs),
         }
+        if self.adaptive_prior:
+            out['prior_refreshes'] = int(self.n_prior_refreshes)
+            out['prior_rows'] = int(np.sum(self.prior.n_rows))
+            out['prior_rows_rejected'] = int(np.sum(self.prior.n_rejected))
         sizes = self.gp.basis_size
         for j in range(self.n_joints):
             p = f'joint{j + 1}_'
@@ -662,6 +743,10 @@ class SogpLearner:
         self._win_id[...] = -1
         self._win_m[...] = True
         self._rb_m[...] = True
+        if self.adaptive_prior:
+            self.prior.reset()
+        self._prior_fresh_id = self._prior_refresh_id = 0
+        self._refresh_theta = None
         for j in range(self.n_joints):
             k = self.gp.kernels[j]
             self._adapters[j].set_log_params(np.r_[k.log_params, np.log(self.gp.noise[j])])
@@ -686,6 +771,7 @@ class SogpLearner:
             'swap_threshold': self.swap_threshold,
             'stuck_velocity': self.stuck_velocity,
             'stuck_horizon': self.stuck_horizon,
+            'prior_refresh_samples': self.prior_refresh_samples,
         }
 
     def get_state_arrays(self) -> dict[str, np.ndarray]:
@@ -706,6 +792,12 @@ class SogpLearner:
         ids = self._replay_ids()
         out['replay_z'] = self._rb_z[ids % max(self.replay_size, 1)]
         out['replay_r'] = self._rb_r[ids % max(self.replay_size, 1)]
+        if self.adaptive_prior:  # residuals against the serving prior; its state
+            if ids.size:
+                out['replay_r'] = self._replay_residuals(ids % self.replay_size, ids, None)
+            out.update({f'prior_{k}': v for k, v in self.prior.get_state_arrays().items()})
+            out['prior_refresh'] = np.array([self._prior_refresh_id, self.n_prior_refreshes],
+                                            np.int64)
         out['replay_learned'] = self._rb_m[ids % max(self.replay_size, 1)]
         out['replay_first_id'] = np.array([ids[0] if ids.size else self.gp.n_observed], np.int64)
         return out
@@ -771,6 +863,13 @@ class SogpLearner:
         )
         gp_arrays = {k[3:]: v for k, v in arrays.items() if k.startswith('gp_')}
         gp.load_state_arrays(gp_arrays)
+        refresh = np.zeros(2, np.int64)
+        if self.adaptive_prior and 'prior_theta' in arrays:  # validates before changing it
+            refresh = np.asarray(arrays.get('prior_refresh', refresh), np.int64).reshape(-1)
+            if refresh.shape != (2,):
+                raise ValueError('saved prior_refresh must be 2 integers')
+            self.prior.set_state_arrays(
+                {k[6:]: v for k, v in arrays.items() if k.startswith('prior_')})
         self.gp = gp
         self.friction_features = float(ff[0])
         self.n_gp_inputs = dg
@@ -793,3 +892,12 @@ class SogpLearner:
             pos = np.arange(rb_first, n_seen) % self.replay_size
             self._rb_z[pos], self._rb_r[pos], self._rb_m[pos] = rb_z, rb_r, rb_m
         self._rb_first_id = rb_first
+        if self.adaptive_prior:  # raw samples back from the inputs and the serving prior
+            self._rb_x = np.zeros((self.replay_size, self.n_inputs))
+            self._rb_t = np.zeros((self.replay_size, self.n_joints))
+            if rb_z.shape[0]:
+                Xr = self.scaling.inverse(rb_z[:, :self.n_inputs])
+                self._rb_x[pos], self._rb_t[pos] = Xr, rb_r + self.prior.torques(Xr)
+            self._prior_fresh_id = rb_first
+            self._prior_refresh_id, self.n_prior_refreshes = int(refresh[0]), int(refresh[1])
+            self._refresh_theta = None

@@ -46,6 +46,7 @@ import numpy as np
 
 LEARNERS = ('sogp', 'lwpr', 'spgp', 'none')
 PRIORS = ('full', 'gravity', 'none')
+PRIOR_ADAPTATIONS = ('none', 'rls')
 DEFAULT_JOINT_NAMES = [f'joint_{i + 1}' for i in range(6)]
 #: Link-side motor inertia G²·Jm of the Puma 560 (Robotics Toolbox Jm and G), kg·m².
 PUMA_ARMATURE = [0.784029968642, 2.324814845, 0.576873331938, 0.19079062612368,
@@ -65,6 +66,22 @@ LEARNER_SCHEMA = ParamSchema(
         ParamSpec('learner', str, 'sogp', '', 'learning algorithm', LEARNERS),
         ParamSpec('prior', str, 'full', '',
                   'prior mean: full rigid-body inverse dynamics, gravity only, or zero', PRIORS),
+        ParamSpec('prior_adaptation', str, 'none', '',
+                  'identify the rigid-body prior online (rls: Bayesian linear regression on the '
+                  'inertial, armature and friction parameters; sogp and none learners only)',
+                  PRIOR_ADAPTATIONS),
+        ParamSpec('prior_rls.relative_std', float, 0.2, '',
+                  'prior std of each a-priori parameter relative to its value (plus absolute '
+                  'floors, docs/learner.md)', '>=0'),
+        ParamSpec('prior_rls.noise_std', float, 1.0, 'N·m',
+                  'label noise std per joint assumed by the parameter identification', '>0'),
+        ParamSpec('prior_rls.stiction_velocity', float, 0.02, 'rad/s',
+                  'joint rows with |qd| below this are not used by the identification '
+                  '(set-valued torque at rest under stiction)', '>=0'),
+        ParamSpec('prior_rls.refresh_samples', int, 500, 'samples',
+                  'the SOGP takes the identified prior every this many samples (all joints '
+                  'rebuilt on the replay buffer against it, swapped in together; 0 = never)',
+                  '[0, 100000000]'),
         ParamSpec('prior_friction', bool, True, '',
                   'add the a-priori friction model to the full prior (simulation only)'),
         ParamSpec('urdf_path', str, '', '',
@@ -156,6 +173,26 @@ LEARNER_SCHEMA = ParamSchema(
 )
 
 
+def adaptive_prior(params: Mapping[str, Any], prior: Any) -> Any:
+    """
+    Wrap a rigid-body ``prior`` into an ``AdaptiveRigidBodyPrior`` (``prior_rls.*`` settings).
+
+    An adaptive prior is returned as it is; a zero prior or a user callable raises ValueError.
+    """
+    from inverse_dynamics_learner.adaptive_prior import AdaptiveRigidBodyPrior
+    from inverse_dynamics_learner.priors import RigidBodyPrior
+
+    if isinstance(prior, AdaptiveRigidBodyPrior):
+        return prior
+    if not isinstance(prior, RigidBodyPrior):
+        raise ValueError('learner.prior_adaptation rls needs a rigid-body prior (prior: full or '
+                         f'gravity), got {type(prior).__name__}')
+    return AdaptiveRigidBodyPrior.from_prior(
+        prior, relative_std=params['prior_rls.relative_std'],
+        noise_std=params['prior_rls.noise_std'],
+        stiction_velocity=params['prior_rls.stiction_velocity'])
+
+
 def build_learner(
     params: Mapping[str, Any],
     prior: Callable[[np.ndarray], np.ndarray],
@@ -172,6 +209,8 @@ def build_learner(
     """
     n = len(params['joint_names'])
     kind = params['learner']
+    if params.get('prior_adaptation', 'none') == 'rls' and kind in ('sogp', 'none'):
+        prior = adaptive_prior(params, prior)
     if kind == 'none':
         from inverse_dynamics_learner.prior_only import PriorOnlyLearner
 
@@ -198,6 +237,7 @@ def build_learner(
             blas_threads=params['sogp.blas_threads'],
             stuck_velocity=params['sogp.stuck_velocity'],
             stuck_horizon=params['sogp.stuck_horizon'],
+            prior_refresh_samples=params['prior_rls.refresh_samples'],
         )
     if kind == 'lwpr':
         from inverse_dynamics_learner.lwpr import LwprLearner

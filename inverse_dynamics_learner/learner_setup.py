@@ -100,7 +100,8 @@ def build_learner_component(params: Mapping[str, Any], prior: Any,
     if params['model_path']:
         from inverse_dynamics_learner.model_io import load_learner
 
-        learner = load_learner(params['model_path'], prior=prior)
+        # the learner's own prior: an adaptive prior (prior_adaptation) wraps ``prior``
+        learner = load_learner(params['model_path'], prior=getattr(learner, 'prior', prior))
     return LearnerComponent(
         learner, list(params['joint_names']), update_rate_hz=params['update_rate_hz'],
         acceleration_half_window=params['acceleration_half_window'],

@@ -42,6 +42,8 @@ Loading checks the format name and version and every array's shape; a truncated 
 another format version or an inconsistent state raises ValueError.  A rigid-body prior built from a
 Pinocchio model or URDF is stored in the metadata and rebuilt; a prior that cannot be serialised
 (a user callable, a custom friction function) must be passed again: ``load_learner(path, prior)``.
+An adaptive prior (``adaptive_prior.py``) is described in the metadata and its learned state
+(serving parameters, information matrix) saved as ``prior_*`` arrays.
 Hyperparameter-optimiser runs in progress and rebuilds not yet swapped in are not saved: the
 loaded learner serves the saved posterior and starts a new run from its hyperparameters.  A
 version-1 file (no replay buffer) loads with an empty buffer, which fills from the next sample.
@@ -127,8 +129,9 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
 def _prior_identity(desc: dict[str, Any]) -> tuple[Any, ...]:
     """Return what makes two priors the same model (not object addresses or file paths)."""
     model = desc.get('urdf_text') or desc.get('pinocchio_model')
-    return (desc.get('name'), desc.get('n_joints'), model, desc.get('armature'),
-            desc.get('friction_kind'), desc.get('friction') is None)
+    return (desc.get('name'), desc.get('mode'), desc.get('n_joints'), model,
+            desc.get('armature'), desc.get('friction_kind'), desc.get('friction') is None,
+            desc.get('theta0'), desc.get('theta_std'), desc.get('velocity_scale'))
 
 
 def _prior_label(desc: dict[str, Any]) -> str:
@@ -187,6 +190,7 @@ def load_learner(path: str | os.PathLike[str], prior: Any = None,
             # files written before the stuck-joint rule learned every label
             stuck_velocity=float(cfg.get('stuck_velocity', 0.0)),
             stuck_horizon=float(cfg.get('stuck_horizon', 0.04)),
+            prior_refresh_samples=int(cfg.get('prior_refresh_samples', 500)),
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f'{path}: incomplete configuration in metadata: {exc}') from exc

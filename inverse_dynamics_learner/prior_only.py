@@ -62,17 +62,25 @@ class PriorOnlyLearner:
         self.n_joints = int(n_joints)
         self.prior = prior
         self.samples_seen = 0
+        self.adaptive_prior = bool(getattr(prior, 'adaptive', False))
+        self._unadopted = 0
 
     def observe(self, q, qd, qdd, tau) -> None:
-        """Validate and count one sample; the model does not change."""
-        joint_inputs(q, qd, qdd, self.n_joints)
+        """Validate and count one sample; an adaptive prior learns it (the only model)."""
+        X, _ = joint_inputs(q, qd, qdd, self.n_joints)
         t = np.asarray(tau, dtype=float)
         if t.shape != (self.n_joints,) or not np.all(np.isfinite(t)):
             raise ValueError(f'tau must be a finite array of shape ({self.n_joints},)')
+        if self.adaptive_prior:
+            self.prior.update(X[:1], t[None, :])
+            self._unadopted += 1
         self.samples_seen += 1
 
     def tick(self) -> None:
-        """Nothing to optimise."""
+        """Adaptive prior: serve its newest estimate (nothing else depends on it); else nothing."""
+        if self.adaptive_prior and self._unadopted:
+            self.prior.adopt()
+            self._unadopted = 0
 
     def predict(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray]:
         """Prior torque (n,) or (N, n) N·m, and a zero std of the same shape."""
@@ -82,8 +90,11 @@ class PriorOnlyLearner:
         return (tau[0], std[0]) if single else (tau, std)
 
     def reset(self) -> None:
-        """Forget the sample count."""
+        """Forget the sample count (and what an adaptive prior learned)."""
         self.samples_seen = 0
+        if self.adaptive_prior:
+            self.prior.reset()
+            self._unadopted = 0
 
     def diagnostics(self) -> dict[str, float | int | str]:
         """Flat diagnostics: learner kind and samples seen."""

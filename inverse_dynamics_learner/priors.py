@@ -283,6 +283,10 @@ def prior_from_description(desc: dict[str, Any]) -> PriorFn:
         )
     if name == 'zero':
         return ZeroPrior(int(desc['n_joints']))
+    if name == 'adaptive':
+        from .adaptive_prior import AdaptiveRigidBodyPrior
+
+        return AdaptiveRigidBodyPrior.from_description(desc)
     if name in ('full', 'gravity'):
         if 'urdf_text' in desc:
             model = pin.buildModelFromXML(desc['urdf_text'])
