@@ -188,7 +188,9 @@ class SogpLearner:
         every joint's model is rebuilt on the replay buffer against it (residuals recomputed
         from the raw samples, the old BVs' targets corrected); the new prior and the rebuilt
         GPs are swapped in together, so that the GP always models the residual of the prior it
-        is served with.  0 = never refresh.  Default 500 (5 s at 100 Hz).
+        is served with.  Early refreshes come sooner (after 50 samples, then doubling: 50, 100,
+        200, ... samples since the start) while the identification moves most.  0 = never
+        refresh.  Default 500 (5 s at 100 Hz).
 
     """
 
@@ -457,7 +459,7 @@ class SogpLearner:
         self.n_ticks += 1
         if (self.adaptive_prior and self.prior_refresh_samples and self.replay_size
                 and self._build is None and self._refresh_theta is None
-                and self.gp.n_observed - self._prior_refresh_id >= self.prior_refresh_samples):
+                and self.gp.n_observed - self._prior_refresh_id >= self._refresh_interval()):
             self._start_prior_refresh()
         if self._build is not None or self._queued:
             self._advance_builds()
@@ -489,6 +491,10 @@ class SogpLearner:
         self.n_swaps[j] += 1
 
     # ------------------------------------------------------------------ adaptive prior
+    def _refresh_interval(self) -> int:
+        """Return the samples between prior refreshes: 50, doubling, up to the set number."""
+        return min(self.prior_refresh_samples, max(50, self._prior_refresh_id))
+
     def _start_prior_refresh(self) -> None:
         """Queue every joint for a rebuild against the adaptive prior's current estimate."""
         self._refresh_theta = self.prior.estimate()

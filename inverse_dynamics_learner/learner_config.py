@@ -32,8 +32,9 @@ The ``learner`` node's parameters and the factory that builds a learner from the
 
 Shared by the ``learner`` ROS node and the ROS-free runner, so that one params file gives the
 same learner either way.  ``learner`` picks the algorithm (``sogp`` default, ``lwpr``, ``spgp``,
-or ``none`` = the rigid-body prior alone) and ``prior`` the mean function (``full`` rigid-body
-inverse dynamics, ``gravity`` G(q) only, ``none`` zero).
+``none`` = the rigid-body prior alone, ``rls`` = that prior identified online, alone) and
+``prior`` the mean function (``full`` rigid-body inverse dynamics, ``gravity`` G(q) only,
+``none`` zero).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ from typing import Any
 from inverse_dynamics_learner.params import ParamSchema, ParamSpec
 import numpy as np
 
-LEARNERS = ('sogp', 'lwpr', 'spgp', 'none')
+LEARNERS = ('sogp', 'lwpr', 'spgp', 'none', 'rls')
 PRIORS = ('full', 'gravity', 'none')
 PRIOR_ADAPTATIONS = ('none', 'rls')
 DEFAULT_JOINT_NAMES = [f'joint_{i + 1}' for i in range(6)]
@@ -63,12 +64,14 @@ LEARNER_SCHEMA = ParamSchema(
     [
         ParamSpec('joint_names', 'list[str]', DEFAULT_JOINT_NAMES, '',
                   'joint names in learner order; messages are mapped by name'),
-        ParamSpec('learner', str, 'sogp', '', 'learning algorithm', LEARNERS),
+        ParamSpec('learner', str, 'sogp', '',
+                  'learning algorithm (none = the rigid-body prior alone, rls = the prior '
+                  'identified online by prior_rls alone, no GP)', LEARNERS),
         ParamSpec('prior', str, 'full', '',
                   'prior mean: full rigid-body inverse dynamics, gravity only, or zero', PRIORS),
         ParamSpec('prior_adaptation', str, 'none', '',
-                  'identify the rigid-body prior online (rls: Bayesian linear regression on the '
-                  'inertial, armature and friction parameters; sogp and none learners only)',
+                  "identify the SOGP learner's rigid-body prior online (rls: Bayesian linear "
+                  'regression on the inertial, armature and friction parameters, prior_rls.*)',
                   PRIOR_ADAPTATIONS),
         ParamSpec('prior_rls.relative_std', float, 0.2, '',
                   'prior std of each a-priori parameter relative to its value (plus absolute '
@@ -209,7 +212,11 @@ def build_learner(
     """
     n = len(params['joint_names'])
     kind = params['learner']
-    if params.get('prior_adaptation', 'none') == 'rls' and kind in ('sogp', 'none'):
+    if kind == 'rls':
+        from inverse_dynamics_learner.prior_only import PriorOnlyLearner
+
+        return PriorOnlyLearner(n, adaptive_prior(params, prior))
+    if params.get('prior_adaptation', 'none') == 'rls' and kind == 'sogp':
         prior = adaptive_prior(params, prior)
     if kind == 'none':
         from inverse_dynamics_learner.prior_only import PriorOnlyLearner

@@ -63,8 +63,9 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                    'as config/asterisk.yaml)')
     p.add_argument('--duration', type=float, help='simulated seconds (invdyn.duration, '
                    'default 64 = 10 asterisk cycles)')
-    p.add_argument('--learner', choices=('sogp', 'lwpr', 'spgp', 'none'),
-                   help='learner.learner (default sogp; none = rigid-body model only)')
+    p.add_argument('--learner', choices=('sogp', 'lwpr', 'spgp', 'none', 'rls'),
+                   help='learner.learner (default sogp; none = rigid-body model only; rls = '
+                   'that model identified online, no GP)')
     p.add_argument('--prior', choices=('full', 'gravity', 'none'),
                    help='learner.prior (default full: the perturbed rigid-body model)')
     p.add_argument('--control', choices=('pd_feedforward', 'computed_torque', 'pd'),

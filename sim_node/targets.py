@@ -34,10 +34,12 @@ The realistic-world targets: how much better than the rigid-body model alone is 
 full a-priori model (10 % error) as prior and for both control laws (computed torque and
 PD + feedforward):
 
-* the model alone (``learner.learner = none``) and SOGP, ``TARGET_SECONDS`` (96 s = 15 cycles
-  of the asterisk), then a held-out motion with learning off;
-* SOGP with the gravity-only prior under computed torque for ``GRAVITY_SECONDS`` (150 s of
-  further learning after the first cycle);
+* the model alone (``learner.learner = none``), SOGP (the defaults: with the realistic world's
+  adaptive prior, ``learner.prior_adaptation = rls``) and, as a baseline, the identified prior
+  alone (``learner.learner = rls``, no GP), ``TARGET_SECONDS`` (96 s = 15 cycles of the
+  asterisk), then a held-out motion with learning off;
+* SOGP and the identified prior alone with the gravity-only prior under computed torque for
+  ``GRAVITY_SECONDS`` (150 s of further learning after the first cycle);
 
 and SOGP in the **ideal** world (computed torque, full prior, 96 s) for the no-regression check.
 :func:`evaluate_targets` compares them with the targets below; each row of its result names the
@@ -109,15 +111,16 @@ def target_specs(seeds: Sequence[int], period: float, quick: bool = False) -> li
                   f'learner.model_seed={seed}', f'controller.model_seed={seed}',
                   f'puma_sim.seed={seed}', f'learner.update_rate_hz={GP_RATE_HZ}']
         for short, law in CONTROLS.items():
-            for learner in ('none', 'sogp'):
+            for learner in ('none', 'sogp', 'rls'):
                 specs.append(RunSpec(
                     f'targets_{short}_{learner}_full', short, 'full', n_main,
                     tuple(common + [f'controller.control={law}', f'learner.learner={learner}',
                                     'learner.prior=full']), 'realistic', seed, heldout))
-        specs.append(RunSpec(
-            'targets_ct_sogp_gravity', 'ct', 'gravity', n_grav,
-            tuple(common + ['controller.control=computed_torque', 'learner.learner=sogp',
-                            'learner.prior=gravity']), 'realistic', seed, 0.0))
+        for learner in ('sogp', 'rls'):
+            specs.append(RunSpec(
+                f'targets_ct_{learner}_gravity', 'ct', 'gravity', n_grav,
+                tuple(common + ['controller.control=computed_torque', f'learner.learner={learner}',
+                                'learner.prior=gravity']), 'realistic', seed, 0.0))
         specs.append(RunSpec(
             'targets_ct_sogp_full', 'ct', 'full', n_main,
             tuple(common + ['controller.control=computed_torque', 'learner.learner=sogp',
@@ -190,6 +193,20 @@ def evaluate_targets(results: Mapping[str, Any], seeds: Sequence[int],
                             'sogp': sogp.mean(axis=0).tolist(),
                             'model_heldout': h_model.mean(axis=0).tolist(),
                             'sogp_heldout': h_sogp.mean(axis=0).tolist()}
+        key = f'targets_{short}_rls_full'
+        if all(f'realistic/seed{s}/{key}' in results for s in seeds):  # baseline, no target
+            rls = np.array([_last(results, 'realistic', s, key) for s in seeds])
+            h_rls = np.array([_heldout(results, s, key) for s in seeds])
+            r_rls = model.mean(axis=1) / rls.mean(axis=1)
+            rows.append(_row(f'{label}: baseline, model alone / identified prior alone',
+                             float(np.median(r_rls)), THRESHOLDS['ratio'], True, r_rls,
+                             'median over seeds; no GP; not a target'))
+            hr_rls = h_model.mean(axis=1) / h_rls.mean(axis=1)
+            rows.append(_row(f'{label}: baseline, held-out, model alone / identified prior alone',
+                             float(np.median(hr_rls)), THRESHOLDS['heldout_ratio'], True, hr_rls,
+                             'median over seeds; no GP; not a target'))
+            per_joint[short]['rls'] = rls.mean(axis=0).tolist()
+            per_joint[short]['rls_heldout'] = h_rls.mean(axis=0).tolist()
     grav = np.array([_last(results, 'realistic', s, 'targets_ct_sogp_gravity') for s in seeds])
     model_ct = np.array([_last(results, 'realistic', s, 'targets_ct_none_full')
                          for s in seeds])
@@ -202,6 +219,14 @@ def evaluate_targets(results: Mapping[str, Any], seeds: Sequence[int],
                      float(ideal.mean()), THRESHOLDS['ideal_deg'], False, ideal.mean(axis=1),
                      'mean over seeds of the last-cycle average'))
     per_joint['gravity_sogp'] = grav.mean(axis=0).tolist()
+    if all(f'realistic/seed{s}/targets_ct_rls_gravity' in results for s in seeds):
+        g_rls = np.array([_last(results, 'realistic', s, 'targets_ct_rls_gravity')
+                          for s in seeds])
+        gr = g_rls.mean(axis=1) / model_ct.mean(axis=1)
+        rows.append(_row('computed torque: baseline, identified gravity prior alone (150 s) / '
+                         'full model alone', float(np.median(gr)), THRESHOLDS['gravity_ratio'],
+                         False, gr, 'median over seeds; no GP; not a target'))
+        per_joint['gravity_rls'] = g_rls.mean(axis=0).tolist()
     per_joint['ideal_sogp'] = ideal.mean(axis=0).tolist()
     return {'rows': rows, 'per_joint': per_joint, 'seeds': [int(s) for s in seeds],
             'quick': bool(quick), 'world': 'realistic'}
@@ -224,13 +249,20 @@ def targets_markdown(report: Mapping[str, Any]) -> str:
     pj = report['per_joint']
     for short in CONTROLS:
         for key, what in (('model', 'model alone'), ('sogp', 'trained SOGP'),
+                          ('rls', 'identified prior alone'),
                           ('model_heldout', 'model alone, held-out'),
-                          ('sogp_heldout', 'trained SOGP, held-out')):
+                          ('sogp_heldout', 'trained SOGP, held-out'),
+                          ('rls_heldout', 'identified prior alone, held-out')):
+            if key not in pj[short]:
+                continue
             vals = pj[short][key]
             lines.append(f'| {CONTROL_LABELS[short]}: {what} | ' +
                          ' | '.join(f'{v:.3f}' for v in vals) + f' | {np.mean(vals):.3f} |')
     for key, what in (('gravity_sogp', 'computed torque: SOGP, gravity prior, 150 s'),
+                      ('gravity_rls', 'computed torque: identified gravity prior alone, 150 s'),
                       ('ideal_sogp', 'ideal world, computed torque: trained SOGP')):
+        if key not in pj:
+            continue
         vals = pj[key]
         lines.append(f'| {what} | ' + ' | '.join(f'{v:.3f}' for v in vals) +
                      f' | {np.mean(vals):.3f} |')

@@ -57,12 +57,15 @@ def _runs(seeds: list[int], model: float, sogp: float, heldout_gain: float) -> d
 
 
 def test_specs_cover_seeds_controls_and_worlds() -> None:
-    """Per seed: 2 laws x (model, SOGP) + gravity + ideal; their configs load."""
+    """Per seed: 2 laws x (model, SOGP, prior alone) + 2 gravity + ideal; their configs load."""
     from sim_node.cli import load_run_config
     from sim_node.worlds import override_strings
 
     specs = targets.target_specs([0, 3], PERIOD)
-    assert len(specs) == 12 and len({s.key for s in specs}) == 12
+    assert len(specs) == 18 and len({s.key for s in specs}) == 18
+    learners = {s.name: dict(o.split('=', 1) for o in s.overrides)['learner.learner']
+                for s in specs}
+    assert learners['targets_ct_rls_full'] == learners['targets_ct_rls_gravity'] == 'rls'
     for s in specs:
         cfg = load_run_config(None, override_strings(s.world) + list(s.overrides))
         assert cfg['learner']['model_seed'] == cfg['puma_sim']['seed'] == s.seed
@@ -99,3 +102,29 @@ def test_evaluate_targets_failures_are_reported() -> None:
     assert 'computed torque: model alone / trained SOGP (last cycle, avg)' in failed
     assert 'computed torque: held-out, model alone / trained SOGP' in failed
     assert '**no**' in targets.targets_markdown(report)
+
+
+def test_baseline_rows_of_the_identified_prior_alone() -> None:
+    """With the rls runs present, baseline rows (no target) give model / prior-alone ratios."""
+    seeds = [0, 1]
+    res = _runs(seeds, 0.5, 0.1, 0.5)
+    for s in seeds:
+        for short in targets.CONTROLS:
+            res[f'realistic/seed{s}/targets_{short}_rls_full'] = {
+                'per_cycle': np.full((3, 6), 0.25 * (1 + 0.01 * s)).tolist(),
+                'heldout_rms': np.full(6, 0.4).tolist()}
+        res[f'realistic/seed{s}/targets_ct_rls_gravity'] = {
+            'per_cycle': np.full((3, 6), 0.6 * (1 + 0.01 * s)).tolist()}
+    report = targets.evaluate_targets(res, seeds)
+    rows = {r['target']: r for r in report['rows']}
+    base = rows['computed torque: baseline, model alone / identified prior alone']
+    assert base['measured'] == pytest.approx(2.0) and 'not a target' in base['note']
+    held = rows['PD + feedforward: baseline, held-out, model alone / identified prior alone']
+    assert held['measured'] == pytest.approx(0.5 / 0.4)
+    grav = rows['computed torque: baseline, identified gravity prior alone (150 s) / full '
+                'model alone']
+    assert grav['measured'] == pytest.approx(1.2) and not grav['passed']
+    assert 'identified prior alone, held-out' in targets.targets_markdown(report)
+    # without them the report has no baseline rows (older result files)
+    plain = targets.evaluate_targets(_runs(seeds, 0.5, 0.1, 0.5), seeds)
+    assert not any('baseline' in r['target'] for r in plain['rows'])
