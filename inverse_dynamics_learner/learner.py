@@ -191,6 +191,11 @@ class SogpLearner:
         is served with.  Early refreshes come sooner (after 50 samples, then doubling: 50, 100,
         200, ... samples since the start) while the identification moves most.  0 = never
         refresh.  Default 500 (5 s at 100 Hz).
+    std_guard:
+        exponent k of the predictive-std guard: the GP correction is multiplied by
+        w = (1 − σ*²/θ1)^k clipped to [0, 1] (σ*² the latent predictive variance, θ1 the kernel
+        amplitude), so an unsure GP falls back towards the prior beyond the posterior's own
+        shrinkage; w = 1 where the basis pins the function, 0 far from it.  0 = off (default).
 
     """
 
@@ -221,6 +226,7 @@ class SogpLearner:
         stuck_velocity: float = 0.0,
         stuck_horizon: float = 0.04,
         prior_refresh_samples: int = 500,
+        std_guard: float = 0.0,
     ) -> None:
         limit_blas_threads(blas_threads)
         if isinstance(n_joints, bool) or int(n_joints) != n_joints or n_joints < 1:
@@ -268,6 +274,10 @@ class SogpLearner:
                 raise ValueError(f'{name} must be a number >= 0 (rad/s, s), got {value!r}')
         self.stuck_velocity = float(stuck_velocity)
         self.stuck_horizon = float(stuck_horizon)
+        sg = float(std_guard) if np.isscalar(std_guard) else float('nan')
+        if not (np.isfinite(sg) and sg >= 0):
+            raise ValueError(f'std_guard must be a number >= 0, got {std_guard!r}')
+        self.std_guard = sg
         nr = float(min_noise_ratio) if np.isscalar(min_noise_ratio) else float('nan')
         if not (np.isfinite(nr) and nr >= 0):
             raise ValueError(f'min_noise_ratio must be a number >= 0, got {min_noise_ratio!r}')
@@ -355,6 +365,11 @@ class SogpLearner:
             return Z
         n = self.n_joints
         return np.hstack([Z, np.tanh(X[:, n:2 * n] * (1.0 / self.friction_features))])
+
+    def _guard_weight(self, var: np.ndarray) -> np.ndarray:
+        """Return the std-guard weights (N, n) in [0, 1] of latent variances var (N, n) (N·m)²."""
+        amp = np.exp([k.log_params[0] for k in self.gp.kernels])
+        return np.clip(1.0 - var / amp, 0.0, 1.0) ** self.std_guard
 
     def _prior(self, X: np.ndarray) -> np.ndarray:
         m = np.asarray(self.prior(X), dtype=float)
@@ -523,7 +538,7 @@ class SogpLearner:
     def _prior_delta(self, Z: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """Return the serving prior minus the one with ``theta`` at GP inputs Z (k, d), N·m."""
         X = self.scaling.inverse(Z[:, :self.n_inputs])
-        return self.prior.torques(X) - self.prior.torques(X, theta)
+        return self.prior.regressor(X) @ (self.prior.theta - theta)  # one regressor per row
 
     def _swap_prior(self, theta: np.ndarray) -> None:
         """Serve the adaptive prior with ``theta``; the window's residuals follow it."""
@@ -646,6 +661,8 @@ class SogpLearner:
         X, single = joint_inputs(q, qd, qdd, self.n_joints)
         m0 = self._prior(X)
         mean, var = self.gp.predict_unchecked(self.gp_inputs(X), True)
+        if self.std_guard > 0:
+            mean = mean * self._guard_weight(var)
         tau = m0 + mean
         std = np.sqrt(var)
         return (tau[0], std[0]) if single else (tau, std)
@@ -655,6 +672,10 @@ class SogpLearner:
         X, single = joint_inputs(q, qd, qdd, self.n_joints)
         m0 = self._prior(X)
         Z = self.gp_inputs(X)
+        if self.std_guard > 0:
+            mean, var = self.gp.predict_unchecked(Z, True)
+            tau = m0 + mean * self._guard_weight(var)
+            return tau[0] if single else tau
         if single:
             return m0[0] + self.gp.predict_mean_unchecked(Z[0])
         mean, _ = self.gp.predict_unchecked(Z, False)
@@ -778,6 +799,7 @@ class SogpLearner:
             'stuck_velocity': self.stuck_velocity,
             'stuck_horizon': self.stuck_horizon,
             'prior_refresh_samples': self.prior_refresh_samples,
+            'std_guard': self.std_guard,
         }
 
     def get_state_arrays(self) -> dict[str, np.ndarray]:

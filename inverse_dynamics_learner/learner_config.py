@@ -161,6 +161,10 @@ LEARNER_SCHEMA = ParamSchema(
         ParamSpec('sogp.stuck_horizon', float, 0.04, 's',
                   'time around a sample over which a stuck joint stays below stuck_velocity '
                   '(|qd| + |qdd|·horizon <= stuck_velocity)', '>=0'),
+        ParamSpec('sogp.std_guard', float, 0.0, '',
+                  'exponent k of the predictive-std guard: the GP correction is scaled by '
+                  '(1 - var/amplitude)^k so an unsure GP falls back to the prior (0 = off)',
+                  '[0, 100]'),
         ParamSpec('lwpr.init_d', float, 25.0, '', 'initial distance metric D = init_d·I', '>0'),
         ParamSpec('lwpr.init_alpha', float, 50.0, '', 'initial metric learning rate', '>0'),
         ParamSpec('lwpr.w_gen', float, 0.1, '', 'activation below which a field is created',
@@ -245,6 +249,7 @@ def build_learner(
             stuck_velocity=params['sogp.stuck_velocity'],
             stuck_horizon=params['sogp.stuck_horizon'],
             prior_refresh_samples=params['prior_rls.refresh_samples'],
+            std_guard=params['sogp.std_guard'],
         )
     if kind == 'lwpr':
         from inverse_dynamics_learner.lwpr import LwprLearner

@@ -191,6 +191,7 @@ def load_learner(path: str | os.PathLike[str], prior: Any = None,
             stuck_velocity=float(cfg.get('stuck_velocity', 0.0)),
             stuck_horizon=float(cfg.get('stuck_horizon', 0.04)),
             prior_refresh_samples=int(cfg.get('prior_refresh_samples', 500)),
+            std_guard=float(cfg.get('std_guard', 0.0)),
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f'{path}: incomplete configuration in metadata: {exc}') from exc
