@@ -57,8 +57,14 @@ controller:
 learner:
   ros__parameters:
     joint_names: ["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6"]  # joint names in learner order; messages are mapped by name
-    learner: "sogp"  # learning algorithm
+    learner: "sogp"  # learning algorithm (none = the rigid-body prior alone, rls = the prior identified online by prior_rls alone, no GP)
     prior: "full"  # prior mean: full rigid-body inverse dynamics, gravity only, or zero
+    prior_adaptation: "none"  # identify the SOGP learner's rigid-body prior online (rls: Bayesian linear regression on the inertial, armature and friction parameters, prior_rls.*)
+    prior_rls:
+      relative_std: 0.2  # prior std of each a-priori parameter relative to its value (plus absolute floors, docs/learner.md)
+      noise_std: 10.0  # [N·m] label noise std per joint assumed by the parameter identification
+      stiction_velocity: 0.02  # [rad/s] joint rows with |qd| below this are not used by the identification (set-valued torque at rest under stiction)
+      refresh_samples: 500  # [samples] the SOGP takes the identified prior every this many samples (all joints rebuilt on the replay buffer against it, swapped in together; 0 = never)
     prior_friction: true  # add the a-priori friction model to the full prior (simulation only)
     urdf_path: ""  # URDF of the robot for the rigid-body prior; empty = the shipped a-priori Puma 560 (config/puma560_apriori.urdf) in the ROS node, the same model built in code (with asymmetric Coulomb friction) in the runner
     prior_armature: [0.784029968642, 2.324814845, 0.576873331938, 0.19079062612368, 0.170706291657, 0.194064505668]  # [kg·m²] motor inertia G²·Jm added to the URDF prior (URDF has no field for it; default: that of the shipped a-priori model); empty = none
@@ -93,6 +99,7 @@ learner:
       blas_threads: 1  # [threads] limit the process's BLAS/OpenMP thread pools to this many threads (0 = leave them unchanged)
       stuck_velocity: 0.0  # [rad/s] a joint whose velocity stays below this for ±stuck_horizon around a sample is stuck: its label is not learned (set-valued under stiction); 0 = learn all
       stuck_horizon: 0.04  # [s] time around a sample over which a stuck joint stays below stuck_velocity (|qd| + |qdd|·horizon <= stuck_velocity)
+      std_guard: 0.0  # exponent k of the predictive-std guard: the GP correction is scaled by (1 - var/amplitude)^k so an unsure GP falls back to the prior (0 = off)
     lwpr:
       init_d: 25.0  # initial distance metric D = init_d·I
       init_alpha: 50.0  # initial metric learning rate

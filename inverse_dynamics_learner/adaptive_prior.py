@@ -128,7 +128,7 @@ class AdaptiveRigidBodyPrior:
     adaptive = True
 
     def __init__(self, model: Any, theta0: Any, theta_std: Any, mode: str = 'full',
-                 velocity_scale: float = 0.05, noise_std: Any = 1.0,
+                 velocity_scale: float = 0.05, noise_std: Any = 10.0,
                  stiction_velocity: float = 0.02) -> None:
         import pinocchio as pin
 
@@ -177,7 +177,7 @@ class AdaptiveRigidBodyPrior:
 
     @classmethod
     def from_prior(cls, prior: RigidBodyPrior, relative_std: float = 0.2,
-                   noise_std: Any = 1.0, stiction_velocity: float = 0.02,
+                   noise_std: Any = 10.0, stiction_velocity: float = 0.02,
                    velocity_scale: float | None = None) -> AdaptiveRigidBodyPrior:
         """
         Start from a ``RigidBodyPrior`` (its mode, model, armature and friction form).

@@ -69,14 +69,14 @@ LEARNER_SCHEMA = ParamSchema(
                   'identified online by prior_rls alone, no GP)', LEARNERS),
         ParamSpec('prior', str, 'full', '',
                   'prior mean: full rigid-body inverse dynamics, gravity only, or zero', PRIORS),
-        ParamSpec('prior_adaptation', str, 'none', '',
+        ParamSpec('prior_adaptation', str, 'rls', '',
                   "identify the SOGP learner's rigid-body prior online (rls: Bayesian linear "
                   'regression on the inertial, armature and friction parameters, prior_rls.*)',
                   PRIOR_ADAPTATIONS),
         ParamSpec('prior_rls.relative_std', float, 0.2, '',
                   'prior std of each a-priori parameter relative to its value (plus absolute '
                   'floors, docs/learner.md)', '>=0'),
-        ParamSpec('prior_rls.noise_std', float, 1.0, 'N·m',
+        ParamSpec('prior_rls.noise_std', float, 10.0, 'N·m',
                   'label noise std per joint assumed by the parameter identification', '>0'),
         ParamSpec('prior_rls.stiction_velocity', float, 0.02, 'rad/s',
                   'joint rows with |qd| below this are not used by the identification '

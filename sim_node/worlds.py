@@ -35,7 +35,8 @@ top of the defaults (or of a params file): ``realistic`` is the defaults themsel
 the world before issue 9, so that its results stay reproducible: exact positions and
 velocities, effort = the applied torque, no actuator noise or ripple, no latency, RTB's
 tanh-smoothed friction in the plant, no payload, and a-priori model errors on masses, inertias
-and friction only; the learner's sample window is 10 ms (exact sensors need no averaging).
+and friction only; the learner's sample window is 10 ms (exact sensors need no averaging) and
+its prior is the fixed a-priori model (``learner.prior_adaptation: none``).
 ``invdyn run --world NAME`` applies them (explicit ``--set`` wins), and
 ``config/ideal.yaml`` is the ideal world as a params file (`write_world_file`).
 """
@@ -48,6 +49,7 @@ WORLDS = ('realistic', 'ideal')
 
 _IDEAL: dict[str, object] = {
     'puma_sim.friction_model': 'smooth',
+    'learner.prior_adaptation': 'none',  # the learner of the earlier results: fixed prior
     'puma_sim.coulomb_scale': [1.0] * 6,
     'puma_sim.viscous_scale': [1.0] * 6,
     'puma_sim.payload_mass': 0.0,
