@@ -100,7 +100,7 @@ learner:
       blas_threads: 1  # [threads] limit the process's BLAS/OpenMP thread pools to this many threads (0 = leave them unchanged)
       stuck_velocity: 0.0  # [rad/s] a joint whose velocity stays below this for ±stuck_horizon around a sample is stuck: its label is not learned (set-valued under stiction); 0 = learn all
       stuck_horizon: 0.04  # [s] time around a sample over which a stuck joint stays below stuck_velocity (|qd| + |qdd|·horizon <= stuck_velocity)
-      std_guard: 0.0  # exponent k of the predictive-std guard: the GP correction is scaled by (1 - var/amplitude)^k so an unsure GP falls back to the prior (0 = off)
+      std_guard: 1.0  # exponent k of the predictive-std guard: the GP correction is scaled by (1 - var/amplitude)^k so an unsure GP falls back to the prior (0 = off)
     lwpr:
       init_d: 25.0  # initial distance metric D = init_d·I
       init_alpha: 50.0  # initial metric learning rate

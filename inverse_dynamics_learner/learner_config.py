@@ -161,7 +161,7 @@ LEARNER_SCHEMA = ParamSchema(
         ParamSpec('sogp.stuck_horizon', float, 0.04, 's',
                   'time around a sample over which a stuck joint stays below stuck_velocity '
                   '(|qd| + |qdd|·horizon <= stuck_velocity)', '>=0'),
-        ParamSpec('sogp.std_guard', float, 0.0, '',
+        ParamSpec('sogp.std_guard', float, 1.0, '',
                   'exponent k of the predictive-std guard: the GP correction is scaled by '
                   '(1 - var/amplitude)^k so an unsure GP falls back to the prior (0 = off)',
                   '[0, 100]'),

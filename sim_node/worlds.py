@@ -36,7 +36,8 @@ the world before issue 9, so that its results stay reproducible: exact positions
 velocities, effort = the applied torque, no actuator noise or ripple, no latency, RTB's
 tanh-smoothed friction in the plant, no payload, and a-priori model errors on masses, inertias
 and friction only; the learner's sample window is 10 ms (exact sensors need no averaging) and
-its prior is the fixed a-priori model (``learner.prior_adaptation: none``).
+its prior is the fixed a-priori model without the std guard (``learner.prior_adaptation:
+none``, ``learner.sogp.std_guard: 0``).
 ``invdyn run --world NAME`` applies them (explicit ``--set`` wins), and
 ``config/ideal.yaml`` is the ideal world as a params file (`write_world_file`).
 """
@@ -49,7 +50,8 @@ WORLDS = ('realistic', 'ideal')
 
 _IDEAL: dict[str, object] = {
     'puma_sim.friction_model': 'smooth',
-    'learner.prior_adaptation': 'none',  # the learner of the earlier results: fixed prior
+    'learner.prior_adaptation': 'none',  # the learner of the earlier results: fixed prior,
+    'learner.sogp.std_guard': 0.0,  # and no predictive-std guard
     'puma_sim.coulomb_scale': [1.0] * 6,
     'puma_sim.viscous_scale': [1.0] * 6,
     'puma_sim.payload_mass': 0.0,
