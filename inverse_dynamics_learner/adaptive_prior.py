@@ -320,7 +320,7 @@ class AdaptiveRigidBodyPrior:
         return self.theta0 + self.theta_std * phi
 
     def covariance(self) -> np.ndarray:
-        """Posterior covariance (p, p) of θ, S·Λ⁻¹·S = S·R⁻¹R⁻ᵀ·S."""
+        """Return the posterior covariance of θ, S·Λ⁻¹·S = S·R⁻¹R⁻ᵀ·S, shape (p, p)."""
         import scipy.linalg as sla
 
         self._fold()
