@@ -142,6 +142,35 @@ def _prior_label(desc: dict[str, Any]) -> str:
     return f'{desc.get("name")!r} ({source}; friction {friction})'
 
 
+def _adaptive_from(desc: dict[str, Any], base: Any, path: Path, allow_change: bool) -> Any:
+    """
+    Return the stored adaptive prior when ``base`` is the rigid-body prior it started from.
+
+    A file trained with an adaptive prior (``prior_adaptation: rls``) may be loaded by passing
+    the fixed rigid-body prior it was built from: the stored prior is rebuilt from the file (its
+    learned state follows) after checking that at zero data it equals ``base`` at random states
+    (at rest for a gravity prior), to 1e-9 relative.
+    """
+    adaptive = prior_from_description(desc)
+    n = adaptive.n_joints
+    rng = np.random.default_rng(0)
+    X = np.hstack([rng.uniform(-2, 2, (4, n)), rng.uniform(-1, 1, (4, 2 * n))])
+    if adaptive.mode == 'gravity':
+        X[:, n:] = 0.0
+    try:
+        ref = np.asarray(base(X), dtype=float)
+        same = ref.shape == (4, n) and np.allclose(adaptive.torques(X, adaptive.theta0), ref,
+                                                   rtol=1e-9, atol=1e-9 * (1 + np.abs(ref).max()))
+    except (ValueError, TypeError):
+        same = False
+    if not same and not allow_change:
+        raise ValueError(
+            f'prior: {path} was trained against an adaptive prior started from another model '
+            f'than the {_prior_label(describe_prior(base))} passed; pass the same prior (or '
+            'allow_prior_change=True)')
+    return adaptive
+
+
 def load_learner(path: str | os.PathLike[str], prior: Any = None,
                  allow_prior_change: bool = False) -> SogpLearner:
     """
@@ -162,6 +191,8 @@ def load_learner(path: str | os.PathLike[str], prior: Any = None,
         prior = prior_from_description(meta['prior'])
     elif not callable(prior):
         raise ValueError('prior must be a callable prior(X (N, 3n)) -> (N, n)')
+    elif meta['prior'].get('name') == 'adaptive' and not getattr(prior, 'adaptive', False):
+        prior = _adaptive_from(meta['prior'], prior, path, allow_prior_change)
     elif not allow_prior_change:
         stored, given = _prior_identity(meta['prior']), _prior_identity(describe_prior(prior))
         if stored != given:

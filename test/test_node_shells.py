@@ -603,7 +603,9 @@ def test_save_model_service_writes_a_model_that_loads_and_predicts_the_same(ros,
 
 
 def test_set_learning_and_reset_services(ros, tmp_path):
-    node = make_learner(tmp_path)
+    # without the std guard: the random probes are far from the 25 samples, where the guard
+    # (rightly) leaves the prior alone and nothing learned would show
+    node = make_learner(tmp_path, **{'sogp.std_guard': 0.0})
     k = drive(node, 20)[0]
     learned = node.component.samples_learned
     q, qd, qdd = _random_inputs()

@@ -62,8 +62,10 @@ def run(tmp_path_factory):
         captured['loop'] = original(config, recorder=recorder)
         return captured['loop']
 
+    # std guard off: the random probes lie far from 3 s of data, where the guard leaves the
+    # prior alone, and the learned model would not show in them
     config = load_run_config(None, [f'invdyn.duration={DURATION}', 'invdyn.plots=false',
-                                    'invdyn.progress=false'])
+                                    'invdyn.progress=false', 'learner.sogp.std_guard=0'])
     mp = pytest.MonkeyPatch()
     mp.setattr(run_job, 'build_closed_loop', capture)
     try:
