@@ -59,7 +59,7 @@ learner:
     joint_names: ["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6"]  # joint names in learner order; messages are mapped by name
     learner: "sogp"  # learning algorithm (none = the rigid-body prior alone, rls = the prior identified online by prior_rls alone, no GP)
     prior: "full"  # prior mean: full rigid-body inverse dynamics, gravity only, or zero
-    prior_adaptation: "none"  # identify the SOGP learner's rigid-body prior online (rls: Bayesian linear regression on the inertial, armature and friction parameters, prior_rls.*)
+    prior_adaptation: "none"  # identify the SOGP learner's rigid-body prior online (rls: Bayesian linear regression on the inertial, armature and friction parameters, prior_rls.*; no effect with prior none)
     prior_rls:
       relative_std: 0.2  # prior std of each a-priori parameter relative to its value (plus absolute floors, docs/learner.md)
       noise_std: 10.0  # [N·m] label noise std per joint assumed by the parameter identification

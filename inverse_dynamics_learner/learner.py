@@ -196,6 +196,7 @@ class SogpLearner:
         w = (1 − σ*²/θ1)^k clipped to [0, 1] (σ*² the latent predictive variance, θ1 the kernel
         amplitude), so an unsure GP falls back towards the prior beyond the posterior's own
         shrinkage; w = 1 where the basis pins the function, 0 far from it.  0 = off (default).
+        Not applied with a ``ZeroPrior``: there is no knowledge to fall back to.
 
     """
 
@@ -277,7 +278,8 @@ class SogpLearner:
         sg = float(std_guard) if np.isscalar(std_guard) else float('nan')
         if not (np.isfinite(sg) and sg >= 0):
             raise ValueError(f'std_guard must be a number >= 0, got {std_guard!r}')
-        self.std_guard = sg
+        self.std_guard = sg if not isinstance(prior, ZeroPrior) else 0.0
+        self._std_guard_setting = sg
         nr = float(min_noise_ratio) if np.isscalar(min_noise_ratio) else float('nan')
         if not (np.isfinite(nr) and nr >= 0):
             raise ValueError(f'min_noise_ratio must be a number >= 0, got {min_noise_ratio!r}')
@@ -799,7 +801,7 @@ class SogpLearner:
             'stuck_velocity': self.stuck_velocity,
             'stuck_horizon': self.stuck_horizon,
             'prior_refresh_samples': self.prior_refresh_samples,
-            'std_guard': self.std_guard,
+            'std_guard': self._std_guard_setting,
         }
 
     def get_state_arrays(self) -> dict[str, np.ndarray]:

@@ -71,7 +71,8 @@ LEARNER_SCHEMA = ParamSchema(
                   'prior mean: full rigid-body inverse dynamics, gravity only, or zero', PRIORS),
         ParamSpec('prior_adaptation', str, 'rls', '',
                   "identify the SOGP learner's rigid-body prior online (rls: Bayesian linear "
-                  'regression on the inertial, armature and friction parameters, prior_rls.*)',
+                  'regression on the inertial, armature and friction parameters, prior_rls.*; '
+                  'no effect with prior none)',
                   PRIOR_ADAPTATIONS),
         ParamSpec('prior_rls.relative_std', float, 0.2, '',
                   'prior std of each a-priori parameter relative to its value (plus absolute '
@@ -221,7 +222,10 @@ def build_learner(
 
         return PriorOnlyLearner(n, adaptive_prior(params, prior))
     if params.get('prior_adaptation', 'none') == 'rls' and kind == 'sogp':
-        prior = adaptive_prior(params, prior)
+        from inverse_dynamics_learner.priors import RigidBodyPrior
+
+        if isinstance(prior, RigidBodyPrior):  # a zero or user prior has nothing to identify
+            prior = adaptive_prior(params, prior)
     if kind == 'none':
         from inverse_dynamics_learner.prior_only import PriorOnlyLearner
 

@@ -457,9 +457,12 @@ def heldout_predictions(result: ReplayResult, fraction: float = HOLDOUT_FRACTION
 
 
 def _prior_prediction(learner: Any, X: np.ndarray, n: int) -> np.ndarray | None:
+    """Torques (N, n) of the prior the user gave (an identified prior: at its a-priori theta0)."""
     prior = getattr(learner, 'prior', None)
     if prior is None:
         return None
+    if getattr(prior, 'adaptive', False):
+        return np.asarray(prior.torques(X, prior.theta0), dtype=float).reshape(len(X), n)
     return np.asarray(prior(X), dtype=float).reshape(len(X), n)
 
 

@@ -131,7 +131,8 @@ def test_a_wrong_urdf_prior_is_improved_towards_the_truth(arm3_replays):
     X = result.inputs[result.heldout['start_index']:]
     truth = robot_logs.true_torque(robot_logs.ARM3, X[:, :n], X[:, n:2 * n], X[:, 2 * n:])
     model = result.component.learner.predict(X[:, :n], X[:, n:2 * n], X[:, 2 * n:])[0]
-    prior = result.component.learner.prior(X)
+    p = result.component.learner.prior  # the a-priori URDF model (theta0 if it was identified)
+    prior = p.torques(X, p.theta0) if getattr(p, 'adaptive', False) else p(X)
     assert np.all(np.sqrt(np.mean((model - truth)**2, axis=0))
                   < 0.5 * np.sqrt(np.mean((prior - truth)**2, axis=0)))
 
