@@ -32,8 +32,9 @@ The ``learner`` node's parameters and the factory that builds a learner from the
 
 Shared by the ``learner`` ROS node and the ROS-free runner, so that one params file gives the
 same learner either way.  ``learner`` picks the algorithm (``sogp`` default, ``lwpr``, ``spgp``,
-or ``none`` = the rigid-body prior alone) and ``prior`` the mean function (``full`` rigid-body
-inverse dynamics, ``gravity`` G(q) only, ``none`` zero).
+``none`` = the rigid-body prior alone, ``rls`` = that prior identified online, alone) and
+``prior`` the mean function (``full`` rigid-body inverse dynamics, ``gravity`` G(q) only,
+``none`` zero).
 """
 
 from __future__ import annotations
@@ -44,8 +45,9 @@ from typing import Any
 from inverse_dynamics_learner.params import ParamSchema, ParamSpec
 import numpy as np
 
-LEARNERS = ('sogp', 'lwpr', 'spgp', 'none')
+LEARNERS = ('sogp', 'lwpr', 'spgp', 'none', 'rls')
 PRIORS = ('full', 'gravity', 'none')
+PRIOR_ADAPTATIONS = ('none', 'rls')
 DEFAULT_JOINT_NAMES = [f'joint_{i + 1}' for i in range(6)]
 #: Link-side motor inertia G²·Jm of the Puma 560 (Robotics Toolbox Jm and G), kg·m².
 PUMA_ARMATURE = [0.784029968642, 2.324814845, 0.576873331938, 0.19079062612368,
@@ -62,9 +64,28 @@ LEARNER_SCHEMA = ParamSchema(
     [
         ParamSpec('joint_names', 'list[str]', DEFAULT_JOINT_NAMES, '',
                   'joint names in learner order; messages are mapped by name'),
-        ParamSpec('learner', str, 'sogp', '', 'learning algorithm', LEARNERS),
+        ParamSpec('learner', str, 'sogp', '',
+                  'learning algorithm (none = the rigid-body prior alone, rls = the prior '
+                  'identified online by prior_rls alone, no GP)', LEARNERS),
         ParamSpec('prior', str, 'full', '',
                   'prior mean: full rigid-body inverse dynamics, gravity only, or zero', PRIORS),
+        ParamSpec('prior_adaptation', str, 'rls', '',
+                  "identify the SOGP learner's rigid-body prior online (rls: Bayesian linear "
+                  'regression on the inertial, armature and friction parameters, prior_rls.*; '
+                  'no effect with prior none)',
+                  PRIOR_ADAPTATIONS),
+        ParamSpec('prior_rls.relative_std', float, 0.2, '',
+                  'prior std of each a-priori parameter relative to its value (plus absolute '
+                  'floors, docs/learner.md)', '>=0'),
+        ParamSpec('prior_rls.noise_std', float, 10.0, 'N·m',
+                  'label noise std per joint assumed by the parameter identification', '>0'),
+        ParamSpec('prior_rls.stiction_velocity', float, 0.02, 'rad/s',
+                  'joint rows with |qd| below this are not used by the identification '
+                  '(set-valued torque at rest under stiction)', '>=0'),
+        ParamSpec('prior_rls.refresh_samples', int, 500, 'samples',
+                  'the SOGP takes the identified prior every this many samples (all joints '
+                  'rebuilt on the replay buffer against it, swapped in together; 0 = never)',
+                  '[0, 100000000]'),
         ParamSpec('prior_friction', bool, True, '',
                   'add the a-priori friction model to the full prior (simulation only)'),
         ParamSpec('urdf_path', str, '', '',
@@ -141,6 +162,10 @@ LEARNER_SCHEMA = ParamSchema(
         ParamSpec('sogp.stuck_horizon', float, 0.04, 's',
                   'time around a sample over which a stuck joint stays below stuck_velocity '
                   '(|qd| + |qdd|·horizon <= stuck_velocity)', '>=0'),
+        ParamSpec('sogp.std_guard', float, 1.0, '',
+                  'exponent k of the predictive-std guard: the GP correction is scaled by '
+                  '(1 - var/amplitude)^k so an unsure GP falls back to the prior (0 = off)',
+                  '[0, 100]'),
         ParamSpec('lwpr.init_d', float, 25.0, '', 'initial distance metric D = init_d·I', '>0'),
         ParamSpec('lwpr.init_alpha', float, 50.0, '', 'initial metric learning rate', '>0'),
         ParamSpec('lwpr.w_gen', float, 0.1, '', 'activation below which a field is created',
@@ -154,6 +179,26 @@ LEARNER_SCHEMA = ParamSchema(
     description='Online inverse-dynamics learner (subscribes /joint_states and /reference, '
                 'publishes /feedforward and /learner/diagnostics).',
 )
+
+
+def adaptive_prior(params: Mapping[str, Any], prior: Any) -> Any:
+    """
+    Wrap a rigid-body ``prior`` into an ``AdaptiveRigidBodyPrior`` (``prior_rls.*`` settings).
+
+    An adaptive prior is returned as it is; a zero prior or a user callable raises ValueError.
+    """
+    from inverse_dynamics_learner.adaptive_prior import AdaptiveRigidBodyPrior
+    from inverse_dynamics_learner.priors import RigidBodyPrior
+
+    if isinstance(prior, AdaptiveRigidBodyPrior):
+        return prior
+    if not isinstance(prior, RigidBodyPrior):
+        raise ValueError('learner.prior_adaptation rls needs a rigid-body prior (prior: full or '
+                         f'gravity), got {type(prior).__name__}')
+    return AdaptiveRigidBodyPrior.from_prior(
+        prior, relative_std=params['prior_rls.relative_std'],
+        noise_std=params['prior_rls.noise_std'],
+        stiction_velocity=params['prior_rls.stiction_velocity'])
 
 
 def build_learner(
@@ -172,6 +217,15 @@ def build_learner(
     """
     n = len(params['joint_names'])
     kind = params['learner']
+    if kind == 'rls':
+        from inverse_dynamics_learner.prior_only import PriorOnlyLearner
+
+        return PriorOnlyLearner(n, adaptive_prior(params, prior))
+    if params.get('prior_adaptation', 'none') == 'rls' and kind == 'sogp':
+        from inverse_dynamics_learner.priors import RigidBodyPrior
+
+        if isinstance(prior, RigidBodyPrior):  # a zero or user prior has nothing to identify
+            prior = adaptive_prior(params, prior)
     if kind == 'none':
         from inverse_dynamics_learner.prior_only import PriorOnlyLearner
 
@@ -198,6 +252,8 @@ def build_learner(
             blas_threads=params['sogp.blas_threads'],
             stuck_velocity=params['sogp.stuck_velocity'],
             stuck_horizon=params['sogp.stuck_horizon'],
+            prior_refresh_samples=params['prior_rls.refresh_samples'],
+            std_guard=params['sogp.std_guard'],
         )
     if kind == 'lwpr':
         from inverse_dynamics_learner.lwpr import LwprLearner

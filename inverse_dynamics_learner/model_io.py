@@ -42,6 +42,8 @@ Loading checks the format name and version and every array's shape; a truncated 
 another format version or an inconsistent state raises ValueError.  A rigid-body prior built from a
 Pinocchio model or URDF is stored in the metadata and rebuilt; a prior that cannot be serialised
 (a user callable, a custom friction function) must be passed again: ``load_learner(path, prior)``.
+An adaptive prior (``adaptive_prior.py``) is described in the metadata and its learned state
+(serving parameters, information matrix) saved as ``prior_*`` arrays.
 Hyperparameter-optimiser runs in progress and rebuilds not yet swapped in are not saved: the
 loaded learner serves the saved posterior and starts a new run from its hyperparameters.  A
 version-1 file (no replay buffer) loads with an empty buffer, which fills from the next sample.
@@ -127,8 +129,9 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
 def _prior_identity(desc: dict[str, Any]) -> tuple[Any, ...]:
     """Return what makes two priors the same model (not object addresses or file paths)."""
     model = desc.get('urdf_text') or desc.get('pinocchio_model')
-    return (desc.get('name'), desc.get('n_joints'), model, desc.get('armature'),
-            desc.get('friction_kind'), desc.get('friction') is None)
+    return (desc.get('name'), desc.get('mode'), desc.get('n_joints'), model,
+            desc.get('armature'), desc.get('friction_kind'), desc.get('friction') is None,
+            desc.get('theta0'), desc.get('theta_std'), desc.get('velocity_scale'))
 
 
 def _prior_label(desc: dict[str, Any]) -> str:
@@ -137,6 +140,35 @@ def _prior_label(desc: dict[str, Any]) -> str:
                                        'a Pinocchio model' if desc.get('pinocchio_model') else '')
     friction = desc.get('friction_kind') or ('custom' if desc.get('friction') else 'none')
     return f'{desc.get("name")!r} ({source}; friction {friction})'
+
+
+def _adaptive_from(desc: dict[str, Any], base: Any, path: Path, allow_change: bool) -> Any:
+    """
+    Return the stored adaptive prior when ``base`` is the rigid-body prior it started from.
+
+    A file trained with an adaptive prior (``prior_adaptation: rls``) may be loaded by passing
+    the fixed rigid-body prior it was built from: the stored prior is rebuilt from the file (its
+    learned state follows) after checking that at zero data it equals ``base`` at random states
+    (at rest for a gravity prior), to 1e-9 relative.
+    """
+    adaptive = prior_from_description(desc)
+    n = adaptive.n_joints
+    rng = np.random.default_rng(0)
+    X = np.hstack([rng.uniform(-2, 2, (4, n)), rng.uniform(-1, 1, (4, 2 * n))])
+    if adaptive.mode == 'gravity':
+        X[:, n:] = 0.0
+    try:
+        ref = np.asarray(base(X), dtype=float)
+        same = ref.shape == (4, n) and np.allclose(adaptive.torques(X, adaptive.theta0), ref,
+                                                   rtol=1e-9, atol=1e-9 * (1 + np.abs(ref).max()))
+    except (ValueError, TypeError):
+        same = False
+    if not same and not allow_change:
+        raise ValueError(
+            f'prior: {path} was trained against an adaptive prior started from another model '
+            f'than the {_prior_label(describe_prior(base))} passed; pass the same prior (or '
+            'allow_prior_change=True)')
+    return adaptive
 
 
 def load_learner(path: str | os.PathLike[str], prior: Any = None,
@@ -159,6 +191,8 @@ def load_learner(path: str | os.PathLike[str], prior: Any = None,
         prior = prior_from_description(meta['prior'])
     elif not callable(prior):
         raise ValueError('prior must be a callable prior(X (N, 3n)) -> (N, n)')
+    elif meta['prior'].get('name') == 'adaptive' and not getattr(prior, 'adaptive', False):
+        prior = _adaptive_from(meta['prior'], prior, path, allow_prior_change)
     elif not allow_prior_change:
         stored, given = _prior_identity(meta['prior']), _prior_identity(describe_prior(prior))
         if stored != given:
@@ -187,6 +221,8 @@ def load_learner(path: str | os.PathLike[str], prior: Any = None,
             # files written before the stuck-joint rule learned every label
             stuck_velocity=float(cfg.get('stuck_velocity', 0.0)),
             stuck_horizon=float(cfg.get('stuck_horizon', 0.04)),
+            prior_refresh_samples=int(cfg.get('prior_refresh_samples', 500)),
+            std_guard=float(cfg.get('std_guard', 0.0)),
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f'{path}: incomplete configuration in metadata: {exc}') from exc
