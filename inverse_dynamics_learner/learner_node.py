@@ -140,13 +140,7 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
                 + (f", from {self.params['model_path']}" if self.params['model_path'] else ''))
 
         def _decode(self, data: bytes, typename: str) -> Any:
-            try:
-                return ra.from_serialized(data, typename)
-            except ValueError as err:
-                self.undecodable += 1
-                self.get_logger().warning(f'undecodable {typename}: {err}',
-                                          throttle_duration_sec=5.0)
-                return None
+            return ra.decode_or_count(self, data, typename)
 
         def _on_joint_state(self, data: bytes) -> None:
             # Queue the bytes; decode them at the tick. A stamp that reaches the next tick

@@ -277,16 +277,9 @@ class NLMLObjective:
             S.flat[diag] = 0.0
         Kf = np.exp(S, out=S)
         Kf *= theta1
-        L, jitter = _cholesky_with_jitter(Kf, noise, theta1 + noise)
-        self.last_jitter = jitter
-        alpha, _ = lapack.dpotrs(L, self._y, lower=1)
-        # dpotri fills the lower triangle of K⁻¹; the upper stays 0 (dpotrf clean=1)
-        Kinv, info = lapack.dpotri(L, lower=1)
-        if info != 0:
-            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
+        alpha, Kinv, logdet_half = self._factor(Kf, noise, theta1, diag)
         M = Kinv + Kinv.T
         M.flat[diag] *= 0.5
-        logdet_half = float(np.log(L.flat[diag]).sum())
         f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * n * _LOG_2PI
         # W = K⁻¹ − ααᵀ; M = W∘K_f; all trace terms are sums over M.
         M -= np.outer(alpha, alpha)
@@ -309,6 +302,22 @@ class NLMLObjective:
             )
         return f, g
 
+    def _factor(self, Kf: np.ndarray, noise: float, theta1: float,
+                diag: slice) -> tuple[np.ndarray, np.ndarray, float]:
+        """
+        Factor K = K_f + σ_n² I (K_f unchanged); return α = K⁻¹y (n,), K⁻¹ (n, n), ½ log|K|.
+
+        K⁻¹ (n, n) holds only its lower triangle (dpotri; the upper stays 0 after dpotrf).
+        Records the jitter the Cholesky needed in ``last_jitter``.
+        """
+        L, jitter = _cholesky_with_jitter(Kf, noise, theta1 + noise)
+        self.last_jitter = jitter
+        alpha, _ = lapack.dpotrs(L, self._y, lower=1)
+        Kinv, info = lapack.dpotri(L, lower=1)
+        if info != 0:
+            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
+        return alpha, Kinv, float(np.log(L.flat[diag]).sum())
+
     def _evaluate_compiled(self, theta: np.ndarray, theta1: float, noise: float,
                            diag: slice) -> tuple[float, np.ndarray]:
         """ARD `_evaluate` with K_f and the gradient sums in numba (same maths)."""
@@ -318,13 +327,7 @@ class NLMLObjective:
         sogp_kernels.ard_neg_sq_dists(self._Xc, t2, e)
         np.exp(e, out=e)
         sogp_kernels.ard_fill_kernel(e, theta1, Kf)
-        L, jitter = _cholesky_with_jitter(Kf, noise, theta1 + noise)
-        self.last_jitter = jitter
-        alpha, _ = lapack.dpotrs(L, self._y, lower=1)
-        Kinv, info = lapack.dpotri(L, lower=1)
-        if info != 0:
-            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
-        logdet_half = float(np.log(L.flat[diag]).sum())
+        alpha, Kinv, logdet_half = self._factor(Kf, noise, theta1, diag)
         f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * self.n * _LOG_2PI
         g = np.empty(self.n_params)
         sogp_kernels.ard_nlml_gradient(Kinv, alpha, Kf, self._Xc, t2, noise, g)

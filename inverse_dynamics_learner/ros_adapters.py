@@ -502,6 +502,21 @@ def from_serialized(data: bytes, typename: str) -> Any:
     return deserialize(data, typename)
 
 
+def decode_or_count(node: Any, data: bytes, typename: str) -> Any:
+    """
+    Return :func:`from_serialized` of ``data``, or None after counting and logging a failure.
+
+    A failure adds one to ``node.undecodable`` and logs a warning (throttled to one per 5 s)
+    naming the type, so one bad publisher cannot stop a node's callback or flood its log.
+    """
+    try:
+        return from_serialized(data, typename)
+    except ValueError as err:
+        node.undecodable += 1
+        node.get_logger().warning(f'undecodable {typename}: {err}', throttle_duration_sec=5.0)
+        return None
+
+
 def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
              startup_errors: tuple[type[BaseException], ...] = (ValueError,)) -> int:
     """

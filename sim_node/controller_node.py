@@ -118,13 +118,7 @@ def make_node(rclpy_node: Any, qos_sensor: Any, parameter_type: Any,
                 'driven by /joint_states')
 
         def _decode(self, data: bytes, typename: str) -> Any:
-            try:
-                return ra.from_serialized(data, typename)
-            except ValueError as err:
-                self.undecodable += 1
-                self.get_logger().warning(f'undecodable {typename}: {err}',
-                                          throttle_duration_sec=5.0)
-                return None
+            return ra.decode_or_count(self, data, typename)
 
         def _on_joint_state(self, data: bytes) -> None:
             msg = self._decode(data, JOINT_STATE)

@@ -468,3 +468,29 @@ def test_an_unset_parameter_from_an_empty_list_is_the_empty_list_like_invdyn(tmp
     path = tmp_path / 'p.yaml'
     path.write_text('learner:\n  ros__parameters:\n    prior_armature: []\n')
     assert load_config(path, [LEARNER_SCHEMA])['learner']['prior_armature'] == []
+
+
+def test_decode_or_count_decodes_good_bytes_and_counts_bad_ones():
+    """Good CDR bytes decode to the sent message; garbage gives None, one count, one warning."""
+    warnings = []
+
+    class Logger:
+        def warning(self, text, throttle_duration_sec=None):
+            warnings.append((text, throttle_duration_sec))
+
+    class Node:
+        undecodable = 0
+
+        def get_logger(self):
+            return Logger()
+
+    node = Node()
+    msg = rm.joint_state(1_500_000, NAMES, np.arange(6.0), np.ones(6), -np.ones(6))
+    data = rm.serialize_cdr(msg, rm.JOINT_STATE)
+    got = ra.decode_or_count(node, data, rm.JOINT_STATE)
+    assert list(got.name) == NAMES and np.array_equal(got.position, np.arange(6.0))
+    assert (got.header.stamp.sec, got.header.stamp.nanosec) == (0, 1_500_000)
+    assert node.undecodable == 0 and warnings == []
+    assert ra.decode_or_count(node, b'\x00\x01\x00\x00\xff', rm.JOINT_STATE) is None
+    assert node.undecodable == 1
+    assert len(warnings) == 1 and rm.JOINT_STATE in warnings[0][0] and warnings[0][1] == 5.0
