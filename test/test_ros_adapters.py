@@ -475,6 +475,7 @@ def test_decode_or_count_decodes_good_bytes_and_counts_bad_ones():
     warnings = []
 
     class Logger:
+
         def warning(self, text, throttle_duration_sec=None):
             warnings.append((text, throttle_duration_sec))
 
