@@ -106,7 +106,66 @@ class TrainingSample:
     tau: np.ndarray
 
 
-class AccelerationEstimator:
+class _StateRing:
+    """
+    Ring buffer of the newest joint states (stamps, q, q̇, effort), shared by the estimators.
+
+    Subclasses call :meth:`_init_ring` in their constructor; ``_count`` states are held, the
+    newest at ``_head - 1``.
+    """
+
+    def _init_ring(self, n_joints: int, size: int) -> None:
+        self._ring_size = size
+        self._stamps = np.zeros(size, dtype=np.int64)
+        self._q = np.zeros((size, n_joints))
+        self._qd = np.zeros((size, n_joints))
+        self._effort = np.zeros((size, n_joints))
+        self._count = 0
+        self._head = 0  # index where the next state is written
+        self._last_stamp = 0
+        self._scratch = np.zeros((3, n_joints))
+
+    def reset(self) -> None:
+        """Forget all buffered joint states (a subclass's skip counters are kept)."""
+        self._count = 0
+        self._head = 0
+
+    def push(self, stamp_ns: int, q: np.ndarray, qd: np.ndarray, effort: np.ndarray) -> None:
+        """
+        Buffer one joint state.
+
+        Parameters
+        ----------
+        stamp_ns
+            Measurement stamp, ns; must be strictly greater than the previous one.
+        q
+            Joint positions (n,), rad.
+        qd
+            Joint velocities (n,), rad/s.
+        effort
+            Torque held over the step since the previous measurement (n,), N·m.
+
+        Raises
+        ------
+        ValueError
+            on a stamp that does not increase, wrong lengths or non-finite values;
+            the buffer is unchanged then.
+
+        """
+        if self._count and stamp_ns <= self._last_stamp:
+            raise ValueError(
+                f'stamp_ns must increase strictly: got {stamp_ns} after {self._last_stamp}')
+        # Validate in a scratch buffer first, so that a rejected state leaves the ring unchanged.
+        _check_state(self._q.shape[1], self._scratch, q, qd, effort)
+        i = self._head
+        self._q[i], self._qd[i], self._effort[i] = self._scratch
+        self._stamps[i] = stamp_ns
+        self._last_stamp = int(stamp_ns)
+        self._head = (i + 1) % self._ring_size
+        self._count = min(self._count + 1, self._ring_size)
+
+
+class AccelerationEstimator(_StateRing):
     """
     Legacy estimator: 2h + 1 messages, velocity fit, mean of the two centre efforts.
 
@@ -133,62 +192,12 @@ class AccelerationEstimator:
         self.n_joints = int(n_joints)
         self.half_window = int(half_window)
         self.order = int(order)
-        size = 2 * self.half_window + 1
-        self._stamps = np.zeros(size, dtype=np.int64)
-        self._q = np.zeros((size, self.n_joints))
-        self._qd = np.zeros((size, self.n_joints))
-        self._effort = np.zeros((size, self.n_joints))
-        self._count = 0
-        self._head = 0  # index where the next state is written
-        self._last_stamp = 0
-        self._scratch = np.zeros((3, self.n_joints))
+        self._init_ring(self.n_joints, 2 * self.half_window + 1)
 
     @property
     def window_size(self) -> int:
         """Return the number of joint states a full window holds (2h + 1)."""
         return 2 * self.half_window + 1
-
-    def reset(self) -> None:
-        """Forget all buffered joint states."""
-        self._count = 0
-        self._head = 0
-
-    def push(self, stamp_ns: int, q: np.ndarray, qd: np.ndarray, effort: np.ndarray) -> None:
-        """
-        Buffer one joint state.
-
-        Parameters
-        ----------
-        stamp_ns
-            Message stamp, ns; must be strictly greater than the previous one.
-        q
-            Joint positions (n,), rad.
-        qd
-            Joint velocities (n,), rad/s.
-        effort
-            Torque applied over the last step (n,), N·m.
-
-        Raises
-        ------
-        ValueError
-            on a stamp that does not increase, wrong lengths or non-finite values;
-            the buffer is unchanged then.
-
-        """
-        i = self._head
-        if self._count and stamp_ns <= self._last_stamp:
-            raise ValueError(
-                f'stamp_ns must increase strictly: got {stamp_ns} after {self._last_stamp}')
-        # Validate in a scratch buffer first, so that a rejected state leaves the ring unchanged.
-        scratch = self._scratch
-        _check_state(self.n_joints, scratch, q, qd, effort)
-        self._q[i] = scratch[0]
-        self._qd[i] = scratch[1]
-        self._effort[i] = scratch[2]
-        self._stamps[i] = stamp_ns
-        self._last_stamp = stamp_ns
-        self._head = (i + 1) % self.window_size
-        self._count = min(self._count + 1, self.window_size)
 
     def ready(self) -> bool:
         """Whether a full window is buffered, so that :meth:`estimate` gives a sample."""
@@ -237,7 +246,7 @@ def _check_state(
                 raise ValueError(f'{name} must be finite, got {scratch[k]}')
 
 
-class SampleEstimator:
+class SampleEstimator(_StateRing):
     """
     Time-windowed, zero-phase training samples from irregularly stamped joint states.
 
@@ -301,59 +310,13 @@ class SampleEstimator:
         self.capacity = int(capacity)
         self._window_ns = int(round(w * 1e9))
         self._max_gap_ns = int(round(gap * 1e9))
-        m, n = self.capacity, self.n_joints
-        self._stamps = np.zeros(m, dtype=np.int64)
-        self._q = np.zeros((m, n))
-        self._qd = np.zeros((m, n))
-        self._effort = np.zeros((m, n))
-        self._count = 0
-        self._head = 0
-        self._last_stamp = 0
-        self._scratch = np.zeros((3, n))
+        self._init_ring(self.n_joints, self.capacity)
         #: why windows gave no sample: 'too_few_messages', 'too_short', 'gap' -> count
         self.skipped: Counter[str] = Counter()
         #: torque weights w (W − 1,) of the last sample (efforts of messages 1..W−1)
         self.last_weights = np.zeros(0)
         #: differentiator coefficients c (W,) of the last sample, 1/s² (position) or 1/s
         self.last_coefficients = np.zeros(0)
-
-    def reset(self) -> None:
-        """Forget all buffered joint states (the skip counters are kept)."""
-        self._count = 0
-        self._head = 0
-
-    def push(self, stamp_ns: int, q: np.ndarray, qd: np.ndarray, effort: np.ndarray) -> None:
-        """
-        Buffer one joint state.
-
-        Parameters
-        ----------
-        stamp_ns
-            Measurement stamp, ns; must be strictly greater than the previous one.
-        q
-            Joint positions (n,), rad.
-        qd
-            Joint velocities (n,), rad/s.
-        effort
-            Torque held over the step since the previous measurement (n,), N·m.
-
-        Raises
-        ------
-        ValueError
-            on a stamp that does not increase, wrong lengths or non-finite values;
-            the buffer is unchanged then.
-
-        """
-        if self._count and stamp_ns <= self._last_stamp:
-            raise ValueError(
-                f'stamp_ns must increase strictly: got {stamp_ns} after {self._last_stamp}')
-        _check_state(self.n_joints, self._scratch, q, qd, effort)
-        i = self._head
-        self._q[i], self._qd[i], self._effort[i] = self._scratch
-        self._stamps[i] = stamp_ns
-        self._last_stamp = int(stamp_ns)
-        self._head = (i + 1) % self.capacity
-        self._count = min(self._count + 1, self.capacity)
 
     def _window_indices(self) -> np.ndarray:
         """Ring indices of the messages of the newest window, oldest first."""
