@@ -28,21 +28,30 @@
 
 
 """
-Benchmark of SogpLearner per-call costs vs basis size and samples processed (6 joints, 18-D).
+Benchmark of SogpLearner per-call costs vs basis size and samples processed (6 joints).
+
+Two learners (``--learners``): ``default`` is the learner of the default realistic world as the
+config builds it (``learner_config.build_learner`` with the default config and the realistic
+world's overrides: SogpLearner with the adaptive rigid-body prior, ``prior_adaptation: rls``,
+``std_guard`` 1, prior refreshes on the replay buffer; the Puma 560, its 10 %-wrong a-priori
+model as prior, data from the true Puma model plus friction-like terms); ``plain`` is the
+earlier row: SogpLearner with a fixed full-RNEA prior of Pinocchio's sample manipulator and a
+perturbed-model residual (friction-like terms) to learn, the bench options below.
 
 Prints, for max_basis ∈ {35, 100, 200} and samples processed ∈ {10³, 10⁴, 10⁵}, the median and
 99th percentile (µs) of ``observe``, ``predict_mean`` (mean only), ``predict`` (mean + std, one
-state) and one optimiser segment ``tick()`` (round-robin: one joint's NCG segment, ≤ 1 NLML
-evaluation, including the rebuild when a run finishes), and the sum observe + predict + tick.
-Data: a 6-joint sum-of-sines trajectory of Pinocchio's sample manipulator with its full RNEA model
-as prior and a perturbed-model residual (friction-like terms) as the thing to learn.  Cost must be
-flat in samples processed.  ``--paths compiled numpy`` runs the numba kernels and the numpy
-reference path in the same run and prints the ratio of their obs+pred+tick medians.  The last
-columns are the thread CPU time of observe + predict + tick (p50/p99/max), which excludes the
-time slices lost to other processes on a shared machine.  ``--stream N`` instead feeds one learner
-N samples (1 kHz observe, 100 Hz predict + tick) and prints the per-tick cost per decade of
+state), ``predict`` of a /reference of 10 states (mean + std, the batch the learner component
+predicts per tick), one optimiser segment ``tick()`` (round-robin: one joint's NCG segment,
+≤ 1 NLML evaluation, including the rebuild steps while a rebuild is pending), and the sums
+observe + predict + tick (the issue-12 target) and observe + predict(10) + tick (what the
+component does per tick).  Data: a 6-joint sum-of-sines trajectory.  Cost must be flat in
+samples processed.  ``--paths compiled numpy`` runs the numba kernels and the numpy reference
+path in the same run and prints the ratio of their obs+pred+tick medians.  The last columns are
+the thread CPU time of observe + predict + tick (p50/p99/max), which excludes the time slices
+lost to other processes on a shared machine.  ``--stream N`` instead feeds one learner N
+samples (1 kHz observe, 100 Hz predict + tick) and prints the per-tick cost per decade of
 samples (flat in N).  Run: ``python bench/bench_learner.py [--quick] [--inputs random]
-[--samples 1000 1000000] [--stream 1000000]``.
+[--learners default plain] [--samples 1000 1000000] [--stream 1000000]``.
 """
 
 from __future__ import annotations
@@ -62,8 +71,13 @@ import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 
-def make_stream(n: int, kind: str, seed: int = 0, start: int = 0):
-    """Return inputs q, qd, qdd (n, 6) and torques tau (n, 6) at 1 kHz from sample ``start``."""
+def make_stream(n: int, kind: str, seed: int = 0, start: int = 0, truth=None):
+    """
+    Return inputs q, qd, qdd (n, 6) and torques tau (n, 6) at 1 kHz from sample ``start``.
+
+    ``truth``: the rigid-body model of the torques, a prior callable X (N, 18) -> (N, 6) N·m
+    (default: the full RNEA of Pinocchio's sample manipulator).
+    """
     rng = np.random.default_rng(seed if start == 0 else [seed, start])
     if kind == 'random':
         q = rng.uniform(-2, 2, (n, 6))
@@ -76,8 +90,8 @@ def make_stream(n: int, kind: str, seed: int = 0, start: int = 0):
         q = np.sin(w * t + ph) + 0.3 * np.sin(2.7 * w * t)
         qd = w * np.cos(w * t + ph) + 0.81 * w * np.cos(2.7 * w * t)
         qdd = -(w**2) * np.sin(w * t + ph) - 2.187 * w**2 * np.sin(2.7 * w * t)
-    model = pin.buildSampleModelManipulator()
-    truth = RigidBodyPrior(model, 'full')
+    if truth is None:
+        truth = RigidBodyPrior(pin.buildSampleModelManipulator(), 'full')
     X = np.hstack([q, qd, qdd])
     tau = 1.1 * truth(X) + 0.3 * qd + 0.2 * np.tanh(5 * qd) + 0.01 * rng.normal(size=(n, 6))
     return q, qd, qdd, tau
@@ -102,15 +116,40 @@ def timed(fn, args_list) -> np.ndarray:
     return out * 1e6
 
 
-def run(max_basis: int, checkpoints: list[int], reps: int, kind: str,
+def make_learner(which: str, max_basis: int, options: dict):
+    """
+    Return (learner, truth) for ``which`` = ``default`` or ``plain`` (see the module docstring).
+
+    ``options``: ``compiled`` for both; the rebuild/swap options only for ``plain`` (the default
+    learner takes every setting from the config).  ``truth``: the rigid-body model of the data.
+    """
+    compiled = options.get('compiled', True)
+    if which == 'plain':
+        model = pin.buildSampleModelManipulator()
+        prior = RigidBodyPrior(model, 'full')
+        learner = SogpLearner(6, prior, max_basis=max_basis, length_scale=2.0, amplitude=1.0,
+                              **options)
+        return learner, None
+    from inverse_dynamics_learner.learner_config import build_learner
+    from sim_node.cli import load_run_config, world_override_strings
+    from sim_node.puma560 import build_model, default_puma560
+    from sim_node.scenario import learner_prior
+
+    overrides = world_override_strings('realistic') + [
+        f'learner.sogp.max_basis={max_basis}', f'learner.sogp.compiled={bool(compiled)}']
+    config = load_run_config(None, overrides)
+    learner = build_learner(config['learner'], learner_prior(config))
+    if getattr(learner.prior, 'adaptive', False):
+        learner.prior.compiled = bool(compiled)  # the prior's fold: numba or the scipy reference
+    return learner, RigidBodyPrior(build_model(default_puma560()), 'full')
+
+
+def run(which: str, max_basis: int, checkpoints: list[int], reps: int, kind: str,
         options: dict | None = None) -> list[tuple]:
     """Fill the learner up to each checkpoint (observe at 1 kHz, tick at 100 Hz), then time."""
-    model = pin.buildSampleModelManipulator()
-    prior = RigidBodyPrior(model, 'full')
-    n_total = max(checkpoints) + 3 * reps + 10
-    q, qd, qdd, tau = make_stream(n_total, kind)
-    learner = SogpLearner(6, prior, max_basis=max_basis, length_scale=2.0, amplitude=1.0,
-                          **(options or {}))
+    learner, truth = make_learner(which, max_basis, options or {})
+    n_total = max(checkpoints) + 4 * reps + 20
+    q, qd, qdd, tau = make_stream(n_total, kind, truth=truth)
     learner.observe(q[0], qd[0], qdd[0], tau[0])  # first calls outside the timing
     learner.predict(q[0], qd[0], qdd[0])
     learner.reset()
@@ -133,13 +172,15 @@ def run(max_basis: int, checkpoints: list[int], reps: int, kind: str,
         st_args = [(q[j], qd[j], qdd[j]) for j in range(i, i + reps)]
         t_mean = timed(learner.predict_mean, st_args)
         t_pred = timed(learner.predict, st_args)
+        ref_args = [(q[j:j + 10], qd[j:j + 10], qdd[j:j + 10]) for j in range(i, i + reps)]
+        t_ref = timed(learner.predict, ref_args)
         t_tick = timed(learner.tick, [()] * reps)
-        cpu_total = LAST_CPU[0] + LAST_CPU[2] + LAST_CPU[3]  # observe + predict + tick
-        rows.append((max_basis, cp, t_obs, t_mean, t_pred, t_tick, learner, cpu_total))
+        cpu_total = LAST_CPU[0] + LAST_CPU[2] + LAST_CPU[4]  # observe + predict + tick
+        rows.append((max_basis, cp, t_obs, t_mean, t_pred, t_ref, t_tick, learner, cpu_total))
     return rows
 
 
-def stream(max_basis: int, n_samples: int, kind: str, options: dict,
+def stream(which: str, max_basis: int, n_samples: int, kind: str, options: dict,
            chunk: int = 10_000) -> None:
     """
     One learner fed ``n_samples`` samples as a stream; per-tick cost printed per decade.
@@ -150,11 +191,8 @@ def stream(max_basis: int, n_samples: int, kind: str, options: dict,
     observe + predict + tick of that sample, in wall time and in the thread's CPU time (which
     excludes the time slices lost to other processes).  Data are generated in chunks.
     """
-    model = pin.buildSampleModelManipulator()
-    prior = RigidBodyPrior(model, 'full')
-    q, qd, qdd, tau = make_stream(2000, kind)
-    learner = SogpLearner(6, prior, max_basis=max_basis, length_scale=2.0, amplitude=1.0,
-                          **options)
+    learner, truth = make_learner(which, max_basis, options)
+    q, qd, qdd, tau = make_stream(2000, kind, truth=truth)
     learner.fit_initial_hyperparameters(q[::4], qd[::4], qdd[::4], tau[::4], max_points=300)
     gc.collect()
     gc.freeze()
@@ -166,7 +204,7 @@ def stream(max_basis: int, n_samples: int, kind: str, options: dict,
     clock, cpu_clock = time.perf_counter, time.thread_time_ns
     t_start = time.process_time()
     for c0 in range(0, n_samples, chunk):
-        q, qd, qdd, tau = make_stream(min(chunk, n_samples - c0), kind, start=c0)
+        q, qd, qdd, tau = make_stream(min(chunk, n_samples - c0), kind, start=c0, truth=truth)
         for i in range(q.shape[0]):
             t0 = clock()
             c0_ns = cpu_clock()
@@ -182,7 +220,8 @@ def stream(max_basis: int, n_samples: int, kind: str, options: dict,
             k += 1
     cpu_total = time.process_time() - t_start
     ticks, totals, at, cpu = ticks[:k] * 1e6, totals[:k] * 1e6, at[:k], cpu[:k] * 1e-3
-    print(f'stream of {n_samples} samples, M = {max_basis}, {options}: {cpu_total:.0f} s CPU '
+    print(f'stream of {n_samples} samples, {which} learner, M = {max_basis}, {options}: '
+          f'{cpu_total:.0f} s CPU '
           f'({n_samples / cpu_total:.0f} samples per CPU s incl. data generation); µs per tick')
     hdr = (f"{'samples':>19} | {'ticks':>6} | {'tick p50 / p99 / max':>22} | "
            f"{'obs+pred+tick p50 / p99 / max':>30} | {'same, thread CPU time':>30}")
@@ -209,6 +248,9 @@ def main() -> None:
     ap.add_argument('--inputs', choices=('trajectory', 'random'), default='trajectory',
                     help='smooth trajectory (realistic) or uniformly random inputs (worst case)')
     ap.add_argument('--max-basis', type=int, nargs='*', default=[35, 100, 200])
+    ap.add_argument('--learners', nargs='*', choices=('default', 'plain'),
+                    default=['default', 'plain'],
+                    help='default realistic learner (config) and/or the plain SOGP row')
     ap.add_argument('--replay-size', type=int, default=3000,
                     help='0 with --swap-threshold 0 = the earlier immediate rebuild')
     ap.add_argument('--rebuild-updates', type=int, default=20, help='rebuild updates per tick')
@@ -229,46 +271,57 @@ def main() -> None:
     reps = 300 if args.quick else 1000
     if args.stream:
         print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
-        for mb in args.max_basis:
-            for path in args.paths:
-                stream(mb, args.stream, args.inputs, {**options, 'compiled': path == 'compiled'})
+        for which in args.learners:
+            for mb in args.max_basis:
+                for path in args.paths:
+                    opts = {'compiled': path == 'compiled'}
+                    if which == 'plain':
+                        opts.update(options)
+                    stream(which, mb, args.stream, args.inputs, opts)
         print(f'load average at end: {os.getloadavg()[0]:.1f}')
         return
     threads = os.environ['OPENBLAS_NUM_THREADS']
-    print(f'SogpLearner, 6 joints, 18 inputs, ARD kernel, inputs={args.inputs}, '
+    print(f'SogpLearner, 6 joints, ARD kernel, inputs={args.inputs}, '
           f'OPENBLAS_NUM_THREADS={threads}; times in µs '
-          f'(median / p99 over {reps} calls); {options}')
+          f'(median / p99 over {reps} calls); plain: {options}; default: config')
     print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
-    cols = ('observe', 'predict mean', 'predict m+std', 'tick (1 seg)', 'obs+pred+tick')
-    hdr = (f"{'path':>8} {'M':>4} {'samples':>8} {'BVs':>9} | "
+    cols = ('observe', 'predict mean', 'predict m+std', 'pred 10 m+std', 'tick (1 seg)',
+            'obs+pred+tick', 'o+pred10+t')
+    hdr = (f"{'learner':>7} {'path':>8} {'M':>4} {'samples':>8} {'BVs':>9} | "
            + ' | '.join(f'{c:>13}' for c in cols) + f" | {'tick max':>8} | {'o+p+t max':>9}"
            + f" | {'o+p+t CPU p50/p99/max':>21}")
     print(hdr)
     print('-' * len(hdr))
-    medians: dict[tuple[str, int, int], float] = {}
-    for mb in args.max_basis:
-        for path in args.paths:
-            opts = {**options, 'compiled': path == 'compiled'}
-            rows = run(mb, checkpoints, reps, args.inputs, opts)
-            for m, cp, t_obs, t_mean, t_pred, t_tick, learner, cpu in rows:
-                total = t_obs + t_pred + t_tick
-                medians[path, m, cp] = float(np.median(total))
-                medians['cpu', path, m, cp] = float(np.median(cpu))
-                sizes = learner.gp.basis_size
-                cells = [
-                    f'{np.median(t):6.0f} /{np.percentile(t, 99):6.0f}'
-                    for t in (t_obs, t_mean, t_pred, t_tick, total)
-                ]
-                print(f'{path:>8} {m:>4} {cp:>8} {sizes.min():>4}-{sizes.max():<4} | '
-                      + ' | '.join(cells) + f' | {t_tick.max():8.0f} | {total.max():9.0f}'
-                      f' | {np.median(cpu):6.0f} /{np.percentile(cpu, 99):6.0f} /'
-                      f'{cpu.max():6.0f}')
+    medians: dict[tuple, float] = {}
+    for which in args.learners:
+        for mb in args.max_basis:
+            for path in args.paths:
+                opts = {'compiled': path == 'compiled'}
+                if which == 'plain':
+                    opts.update(options)
+                rows = run(which, mb, checkpoints, reps, args.inputs, opts)
+                for m, cp, t_obs, t_mean, t_pred, t_ref, t_tick, learner, cpu in rows:
+                    total = t_obs + t_pred + t_tick
+                    total10 = t_obs + t_ref + t_tick
+                    medians[which, path, m, cp] = float(np.median(total))
+                    medians['cpu', which, path, m, cp] = float(np.median(cpu))
+                    sizes = learner.gp.basis_size
+                    cells = [
+                        f'{np.median(t):6.0f} /{np.percentile(t, 99):6.0f}'
+                        for t in (t_obs, t_mean, t_pred, t_ref, t_tick, total, total10)
+                    ]
+                    bvs = f'{sizes.min():>4}-{sizes.max():<4}'
+                    print(f'{which:>7} {path:>8} {m:>4} {cp:>8} {bvs} | '
+                          + ' | '.join(cells) + f' | {t_tick.max():8.0f} | {total.max():9.0f}'
+                          f' | {np.median(cpu):6.0f} /{np.percentile(cpu, 99):6.0f} /'
+                          f'{cpu.max():6.0f}', flush=True)
     for key, med in medians.items():
-        if key[0] == 'compiled' and ('numpy', *key[1:]) in medians:
-            m, cp = key[1:]
-            print(f'M={m} samples={cp}: obs+pred+tick median numpy / compiled = '
-                  f"{medians['numpy', m, cp] / med:.1f}x (wall), "
-                  f"{medians['cpu', 'numpy', m, cp] / medians['cpu', 'compiled', m, cp]:.1f}x "
+        if key[1] == 'compiled' and (key[0], 'numpy', *key[2:]) in medians:
+            which, _, m, cp = key
+            cpu_ratio = (medians['cpu', which, 'numpy', m, cp]
+                         / medians['cpu', which, 'compiled', m, cp])
+            print(f'{which} M={m} samples={cp}: obs+pred+tick median numpy / compiled = '
+                  f"{medians[which, 'numpy', m, cp] / med:.1f}x (wall), {cpu_ratio:.1f}x "
                   f'(thread CPU)')
     print(f'load average at end: {os.getloadavg()[0]:.1f}')
 
