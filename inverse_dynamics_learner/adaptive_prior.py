@@ -120,6 +120,11 @@ class AdaptiveRigidBodyPrior:
         label noise std σ_j per joint, N·m, scalar or (n,), > 0.
     stiction_velocity:
         rows of joint j with |q̇_j| < this (rad/s) are not learned; >= 0.
+    compiled:
+        fold each sample's rows into [R | z] at once with the numba Givens kernel (True), or
+        batch them and re-triangularise with scipy's Householder QR every ≥ p rows (False, the
+        reference); None (default) = numba when importable.  Both give the same posterior to
+        rounding (test_adaptive_prior.py).  Settable later (``prior.compiled = False``).
 
     Use ``from_prior`` to build one from a ``RigidBodyPrior``.
 
@@ -129,7 +134,7 @@ class AdaptiveRigidBodyPrior:
 
     def __init__(self, model: Any, theta0: Any, theta_std: Any, mode: str = 'full',
                  velocity_scale: float = 0.05, noise_std: Any = 10.0,
-                 stiction_velocity: float = 0.02) -> None:
+                 stiction_velocity: float = 0.02, compiled: bool | None = None) -> None:
         import pinocchio as pin
 
         if not isinstance(model, pin.Model) or model.nq != model.nv or model.nv < 1:
@@ -174,6 +179,30 @@ class AdaptiveRigidBodyPrior:
         self._pending_rows = 0
         self.n_rows = np.zeros(n, np.int64)  # rows learned per joint
         self.n_rejected = np.zeros(n, np.int64)  # rows rejected as at rest
+        self._compiled = False
+        self.compiled = compiled
+        self._nb10 = p - 4 * n
+        self._diag = np.arange(n) * (p + 1) + self._nb10  # flat (n·p) index of column nb10 + j
+        self._rnea_cache: list[tuple[bytes, Any, Any]] = []  # (theta bytes, model, data)
+        self._row = np.zeros(p + 1)  # work row of the compiled fold
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the rows are folded by the numba Givens kernel (see the class docstring)."""
+        return self._compiled
+
+    @compiled.setter
+    def compiled(self, value: bool | None) -> None:
+        from . import sogp_kernels
+
+        if value is not None and not isinstance(value, bool | np.bool_):
+            raise ValueError(f'compiled must be True, False or None, got {value!r}')
+        if value and not sogp_kernels.AVAILABLE:
+            raise ValueError('compiled=True needs numba, which is not importable here')
+        self._fold()  # pending rows of the reference path go in first
+        self._compiled = bool(sogp_kernels.AVAILABLE if value is None else value)
+        if self._compiled:
+            sogp_kernels.warm_up()
 
     @classmethod
     def from_prior(cls, prior: RigidBodyPrior, relative_std: float = 0.2,
@@ -241,7 +270,7 @@ class AdaptiveRigidBodyPrior:
             Y[i, :, :nb10] = pin.computeJointTorqueRegressor(model, data, A[i, :n], A[i, n:2 * n],
                                                              A[i, 2 * n:])
         flat = Y.reshape(N, -1)  # column nb10 + k·n + j of row j is flat index j·(p + 1) + ...
-        diag = np.arange(n) * (self.n_params + 1) + nb10
+        diag = self._diag
         flat[:, diag] = A[:, 2 * n:]
         flat[:, diag + n] = qd
         flat[:, diag + 2 * n] = s
@@ -249,9 +278,82 @@ class AdaptiveRigidBodyPrior:
         return Y
 
     def torques(self, X: Any, theta: Any = None) -> np.ndarray:
-        """Torques (N, n) N·m of X (N, 3n) with parameters ``theta`` (p,) (None = serving)."""
+        """
+        Torques (N, n) N·m of X (N, 3n) with parameters ``theta`` (p,) (None = serving).
+
+        Evaluated as Y(x)·θ without forming Y: ``pinocchio.rnea`` of a model whose body
+        inertias are θ's (``Inertia.FromDynamicParameters``; RNEA is linear in them) plus the
+        armature and friction columns, ≈ 4× cheaper than the regressor.  Used only where it
+        reproduces Y·θ to 1e-12 relative at check states (else, e.g. a body mass near 0 in θ,
+        the regressor; `_rnea_model`).
+        """
         th = self.theta if theta is None else np.asarray(theta, dtype=float)
-        return self._regressor(_check_inputs(X, self.n_joints)) @ th
+        A = _check_inputs(X, self.n_joints)
+        if th.shape != (self.n_params,):
+            raise ValueError(f'theta must have shape ({self.n_params},), got {th.shape}')
+        md = self._rnea_model(th)
+        if md is None:
+            return self._regressor(A) @ th
+        return self._rnea_torques(A, th, md[0], md[1])
+
+    def _rnea_torques(self, A: np.ndarray, th: np.ndarray, model: Any, data: Any) -> np.ndarray:
+        """Y(A)·θ via RNEA on the θ model plus the linear joint columns; A (N, 3n) checked."""
+        n = self.n_joints
+        N = A.shape[0]
+        out = np.empty((N, n))
+        rnea = self._pin.rnea
+        for i in range(N):
+            out[i] = rnea(model, data, A[i, :n], A[i, n:2 * n], A[i, 2 * n:])
+        qd = A[:, n:2 * n]
+        s = np.tanh(qd / self.velocity_scale) if self.velocity_scale > 0 else np.sign(qd)
+        b = self._nb10
+        out += th[b:b + n] * A[:, 2 * n:]
+        out += th[b + n:b + 2 * n] * qd
+        out += th[b + 2 * n:b + 3 * n] * s
+        out += th[b + 3 * n:] * np.abs(s)
+        return out
+
+    def _rnea_model(self, th: np.ndarray) -> tuple[Any, Any] | None:
+        """
+        (model, data) whose RNEA is Y·θ[:10·bodies], or None where that is not exact.
+
+        Built once per θ (the serving one and a build's refresh target: two cached).  The check
+        compares with the regressor at 4 fixed random states, 1e-12 relative: the inertia
+        conversion divides the first moment by the mass, which loses digits as the mass → 0.
+        """
+        key = th.tobytes()
+        for k, model, data in self._rnea_cache:
+            if k == key:
+                return None if model is None else (model, data)
+        pin, n, b = self._pin, self.n_joints, self._nb10
+        model = self.model.copy()
+        ok = True
+        with np.errstate(all='ignore'):
+            for i in range(1, model.njoints):
+                v = th[10 * (i - 1):10 * i]
+                if v[0] == 0.0 and not np.any(v[1:4]):  # a massless body: rotational inertia
+                    xx, xy, yy, xz, yz, zz = v[4:]
+                    model.inertias[i] = pin.Inertia(0.0, np.zeros(3), np.array(
+                        [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+                elif np.isfinite(v[0]) and v[0] != 0.0:
+                    model.inertias[i] = pin.Inertia.FromDynamicParameters(v)
+                else:  # a first moment without mass has no Inertia form
+                    ok = False
+                    break
+        data = model.createData() if ok else None
+        if ok:
+            rng = np.random.default_rng(12)
+            A = np.hstack([rng.uniform(-2, 2, (4, n)), rng.uniform(-1, 1, (4, n)),
+                           rng.uniform(-3, 3, (4, n))])
+            ref = self._regressor(A) @ th
+            with np.errstate(all='ignore'):
+                got = self._rnea_torques(A, th, model, data)
+            scale = np.abs(self._regressor(A)[:, :, :b] * th[:b]).sum(axis=2).max()
+            ok = bool(np.all(np.abs(got - ref) <= 1e-12 * (1.0 + scale)))
+        if not ok:
+            model = data = None
+        self._rnea_cache = [(key, model, data)] + self._rnea_cache[:1]
+        return None if model is None else (model, data)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Torques (N, n) N·m for rows x = [q, qd, qdd] of X (N, 3n), serving parameters."""
@@ -277,21 +379,50 @@ class AdaptiveRigidBodyPrior:
             raise ValueError(f'tau must have shape ({A.shape[0]}, {n}) N·m, got {np.shape(tau)}')
         if not np.all(np.isfinite(T)):
             raise ValueError('tau must be finite (no NaN/Inf)')
-        keep = np.abs(A[:, n:2 * n]) >= self.stiction_velocity  # (N, n)
+        return self._learn(A, T, self._regressor(A))
+
+    def evaluate_and_update(self, X: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """
+        Return the serving torques (N, n) N·m of X (N, 3n), then ``update(X, tau)``.
+
+        One regressor for both (the learner's ``observe``; X and tau must be finite, the
+        caller checks that, the shapes are checked here).  The torques are those of the
+        serving θ before the update (``update`` does not change them), Y·θ exactly as
+        ``regressor(X) @ theta``.
+        """
+        A = np.asarray(X, dtype=float)
+        T = np.asarray(tau, dtype=float)
+        if A.ndim != 2 or A.shape[1] != 3 * self.n_joints or T.shape != (A.shape[0],
+                                                                          self.n_joints):
+            raise ValueError(f'X must be (N, {3 * self.n_joints}) and tau (N, {self.n_joints})')
         Y = self._regressor(A)
+        out = Y @ self.theta
+        self._learn(A, T, Y)
+        return out
+
+    def _learn(self, A: np.ndarray, T: np.ndarray, Y: np.ndarray) -> int:
+        """``update`` of checked rows A (N, 3n), T (N, n) with their regressor Y (N, n, p)."""
+        n = self.n_joints
+        keep = np.abs(A[:, n:2 * n]) >= self.stiction_velocity  # (N, n)
         w = keep / self.noise_std  # W½ per row, 0 for rejected rows
+        n_keep = int(keep.sum())
+        self.n_rows += keep.sum(axis=0)
+        self.n_rejected += A.shape[0] - keep.sum(axis=0)
+        if self._compiled:  # fold at once, row by row: O(p²) per row, no batch spike
+            from .sogp_kernels import fold_regressor
+
+            fold_regressor(self.sqrt_info, Y, T, self.theta0, self.theta_std, w, self._row)
+            return n_keep
         Aw = (Y * self.theta_std) * w[:, :, None]  # (N, n, p)
         b = (T - Y @ self.theta0) * w
         rows = keep.reshape(-1)
-        if rows.any():
+        if n_keep:
             self._pending.append(np.hstack([Aw.reshape(-1, self.n_params)[rows],
                                             b.reshape(-1)[rows, None]]))
-            self._pending_rows += int(rows.sum())
-        self.n_rows += keep.sum(axis=0)
-        self.n_rejected += (~keep).sum(axis=0)
+            self._pending_rows += n_keep
         if self._pending_rows >= self.n_params:
             self._fold()
-        return int(keep.sum())
+        return n_keep
 
     def _fold(self) -> None:
         """Fold the pending rows into [R | z] (Householder QR of the stacked rows)."""

@@ -326,6 +326,10 @@ class SogpLearner:
         self.gp.on_failure = self._on_gp_failure
         # adaptive prior: raw samples in the replay buffer, refresh bookkeeping
         self.adaptive_prior = bool(getattr(prior, 'adaptive', False))
+        self._evaluate_and_update = getattr(prior, 'evaluate_and_update', None) if (
+            self.adaptive_prior) else None
+        if self.adaptive_prior and hasattr(prior, 'compiled'):  # the prior's fold follows
+            prior.compiled = self.gp.compiled
         self.prior_refresh_samples = int(prior_refresh_samples)
         self._rb_x = np.zeros((self.replay_size if self.adaptive_prior else 0, d))
         self._rb_t = np.zeros((self._rb_x.shape[0], n))
@@ -372,8 +376,9 @@ class SogpLearner:
 
     def _guard_weight(self, var: np.ndarray) -> np.ndarray:
         """Return the std-guard weights (N, n) in [0, 1] of latent variances var (N, n) (N·m)²."""
-        amp = np.exp([k.log_params[0] for k in self.gp.kernels])
-        return np.clip(1.0 - var / amp, 0.0, 1.0) ** self.std_guard
+        w = 1.0 - var / self.gp.amplitudes  # amplitudes θ1 = exp(log θ1) of the kernels
+        np.clip(w, 0.0, 1.0, out=w)
+        return w if self.std_guard == 1.0 else w ** self.std_guard
 
     def _prior(self, X: np.ndarray) -> np.ndarray:
         m = np.asarray(self.prior(X), dtype=float)
@@ -430,11 +435,15 @@ class SogpLearner:
             raise ValueError(f'tau must have shape ({self.n_joints},), got {t.shape}')
         if not np.all(np.isfinite(t)):
             raise ValueError('tau must be finite (no NaN/Inf)')
-        r = t - self._prior(X)[0]
         n = self.n_joints
+        if self._evaluate_and_update is not None:  # adaptive prior: one regressor for both
+            r = t - self._evaluate_and_update(X, t[None, :])[0]
+        else:
+            r = t - self._prior(X)[0]
+            if self.adaptive_prior:
+                self.prior.update(X, t[None, :])
         learn = self.learned_joints(X[0, n:2 * n], X[0, 2 * n:])
         if self.adaptive_prior:
-            self.prior.update(X, t[None, :])
             if self.replay_size:
                 i = self.gp.n_observed % self.replay_size
                 self._rb_x[i], self._rb_t[i] = X[0], t
@@ -542,7 +551,7 @@ class SogpLearner:
     def _prior_delta(self, Z: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """Return the serving prior minus the one with ``theta`` at GP inputs Z (k, d), N·m."""
         X = self.scaling.inverse(Z[:, :self.n_inputs])
-        return self.prior.regressor(X) @ (self.prior.theta - theta)  # one regressor per row
+        return self.prior.torques(X) - self.prior.torques(X, theta)  # RNEA, = Y·(θs − θ)
 
     def _swap_prior(self, theta: np.ndarray) -> None:
         """Serve the adaptive prior with ``theta``; the window's residuals follow it."""

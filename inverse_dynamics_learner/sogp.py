@@ -239,6 +239,13 @@ class SparseOnlineGPBank:
         return self._noise.copy()
 
     @property
+    def amplitudes(self) -> np.ndarray:
+        """Kernel amplitudes θ1 (n,) (N·m)² of the outputs (a read-only view)."""
+        v = self._amp.view()
+        v.flags.writeable = False
+        return v
+
+    @property
     def basis_size(self) -> np.ndarray:
         """Return number of BVs per output (n,) int."""
         return self._size.copy()
@@ -316,6 +323,12 @@ class SparseOnlineGPBank:
             return mean, var[None, :]
         mean = np.empty((N, self.n_outputs))
         var = np.empty((N, self.n_outputs)) if return_var else None
+        if self.compiled and N <= 64:  # small batches (a /reference): one compiled loop
+            sogp_kernels.predict_many(self._alpha, self._C, self._bv, self._amp, self._w,
+                                      self._noise, np.ascontiguousarray(X), return_var,
+                                      include_noise, self._k, mean,
+                                      var if var is not None else mean)
+            return mean, var
         bw = self._bv * self._w[:, None, :]  # (n, m1, d)
         bwb = np.einsum('nmd,nmd->nm', bw, self._bv)  # (n, m1)
         chunk = 2048

@@ -308,12 +308,82 @@ def _predict_one(alpha, C, bv, amp, w, noise, x, with_var, include_noise, k, mea
         var[j] = v
 
 
+def _predict_many(alpha, C, bv, amp, w, noise, X, with_var, include_noise, k, mean, var):  # noqa
+    """`_predict_one` for each row of X (N, d) into mean (N, n) and var (N, n)."""
+    for t in range(X.shape[0]):  # predict_one: the compiled `_predict_one` (bound below)
+        predict_one(alpha, C, bv, amp, w, noise, X[t], with_var, include_noise, k, mean[t],
+                    var[t])
+
+
+def _givens_row(Rz, a):  # noqa: ANN001, ANN202
+    """Fold one row a (p + 1,) into [R | z] (p, p + 1) by Givens rotations (a is overwritten)."""
+    p = Rz.shape[0]
+    m1 = Rz.shape[1]
+    for i in range(p):
+        ai = a[i]
+        if ai == 0.0:
+            continue
+        rii = Rz[i, i]
+        h = np.hypot(rii, ai)
+        if rii < 0.0:
+            h = -h
+        c = rii / h
+        s = ai / h
+        Rz[i, i] = h
+        a[i] = 0.0
+        for col in range(i + 1, m1):
+            x = Rz[i, col]
+            y = a[col]
+            Rz[i, col] = c * x + s * y
+            a[col] = c * y - s * x
+
+
+def _givens_fold(Rz, rows):  # noqa: ANN001, ANN202
+    """
+    Fold rows (m, p + 1) into the upper-triangular square-root information [R | z] (p, p + 1).
+
+    One Givens rotation per non-zero entry (rows are overwritten): afterwards
+    [R' | z']ᵀ[R' | z'] = [R | z]ᵀ[R | z] + rowsᵀrows.  Each rotation keeps the sign of R_ii and
+    never decreases |R_ii|; leading zeros of a row (the regressor of joint j is zero for the
+    bodies before j) cost nothing.  O(p²) per row.
+    """
+    for r in range(rows.shape[0]):
+        givens_row(Rz, rows[r])
+
+
+def _fold_regressor(Rz, Y, T, theta0, theta_std, w, row):  # noqa: ANN001, ANN202
+    """
+    Fold the weighted rows of samples into [R | z]: row (i, j) = w_ij·[Y_ij∘s | τ_ij − Y_ij·θ0].
+
+    Y (N, n, p) regressor, T (N, n) torques, theta0 and theta_std (p,), w (N, n) weights W½
+    (0 = skip the row), row (p + 1,) work space.  Same rows as the reference path of
+    ``AdaptiveRigidBodyPrior`` builds in numpy, folded one by one (`_givens_row`).
+    """
+    p = Y.shape[2]
+    for i in range(Y.shape[0]):
+        for j in range(Y.shape[1]):
+            wij = w[i, j]
+            if wij == 0.0:
+                continue
+            acc = 0.0
+            for k in range(p):
+                y = Y[i, j, k]
+                acc += y * theta0[k]
+                row[k] = (y * theta_std[k]) * wij
+            row[p] = (T[i, j] - acc) * wij
+            givens_row(Rz, row)
+
+
 _delete_one = _jit(_delete_one)
 _kvec = _jit(_kvec)
 _update_one = _jit(_update_one)
 update_one = _update_one
 update_many = _jit(_update_many)
 predict_one = _jit(_predict_one)
+predict_many = _jit(_predict_many)
+givens_row = _jit(_givens_row)
+givens_fold = _jit(_givens_fold)
+fold_regressor = _jit(_fold_regressor)
 
 _WARM = False
 
@@ -412,6 +482,11 @@ def warm_up() -> None:
                1e-3, 2, 1e-6, 1e-12, 1e-6, False, k, ck, qk, stats, col)
     mean, var = np.zeros(n), np.zeros(n)
     predict_one(alpha, C, bv, amp, w, noise, X[0], True, False, k, mean, var)
+    predict_many(alpha, C, bv, amp, w, noise, X, True, False, k, np.zeros((4, n)),
+                 np.zeros((4, n)))
+    givens_fold(np.hstack([np.eye(2), np.zeros((2, 1))]), np.ones((2, 3)))
+    fold_regressor(np.hstack([np.eye(2), np.zeros((2, 1))]), np.ones((1, 2, 2)), np.ones((1, 2)),
+                   np.ones(2), np.ones(2), np.ones((1, 2)), np.zeros(3))
     Kf, e = np.zeros((4, 4)), np.zeros(6)
     ard_neg_sq_dists(X, w[0], e)
     ard_fill_kernel(e, 1.0, Kf)

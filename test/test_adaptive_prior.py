@@ -36,6 +36,7 @@ at held-out states (base parameters are not unique, so theta itself is not compa
 
 from __future__ import annotations
 
+from inverse_dynamics_learner import sogp_kernels
 from inverse_dynamics_learner.adaptive_prior import AdaptiveRigidBodyPrior
 from inverse_dynamics_learner.learner import SogpLearner
 from inverse_dynamics_learner.model_io import load_learner, save_learner
@@ -257,3 +258,102 @@ def test_regressor_matches_pinocchio_rnea_with_armature() -> None:
     for i in range(5):
         ref = pin.rnea(model, data, X[i, :N], X[i, N:2 * N], X[i, 2 * N:])
         assert np.allclose(Y[i] @ prior.theta0, ref, rtol=1e-12, atol=1e-10)
+
+
+needs_numba = pytest.mark.skipif(not sogp_kernels.AVAILABLE, reason='numba not importable')
+
+
+def _pair(base: RigidBodyPrior, **kw) -> tuple[AdaptiveRigidBodyPrior, AdaptiveRigidBodyPrior]:
+    """(compiled Givens fold, scipy QR reference) priors from the same a-priori model."""
+    a = AdaptiveRigidBodyPrior.from_prior(base, **kw)
+    b = AdaptiveRigidBodyPrior.from_prior(base, **kw)
+    a.compiled, b.compiled = True, False
+    return a, b
+
+
+@needs_numba
+def test_compiled_fold_agrees_with_the_scipy_reference() -> None:
+    truth, base = _priors()
+    fast, ref = _pair(base, noise_std=0.5)
+    rng = np.random.default_rng(11)
+    for size in (1, 1, 3, 37, 1, 200, 5):  # single samples and batches, folds at any point
+        X = _states(rng, size)
+        X[:, N] *= rng.uniform(0, 1) > 0.5  # now and then joint 1 at rest (rows skipped)
+        T = truth(X) + rng.normal(0, 0.5, (size, N))
+        assert fast.update(X, T) == ref.update(X, T)
+    np.testing.assert_array_equal(fast.n_rows, ref.n_rows)
+    np.testing.assert_array_equal(fast.n_rejected, ref.n_rejected)
+    e_ref = ref.estimate()
+    np.testing.assert_allclose(fast.estimate(), e_ref, rtol=0, atol=1e-10 * np.abs(e_ref).max())
+    np.testing.assert_allclose(fast.info, ref.info, rtol=0, atol=1e-10 * np.abs(ref.info).max())
+    # [R | z] is unique up to the sign of each row
+    Rf, Rr = fast.sqrt_info, ref.sqrt_info
+    sign = np.sign(np.diag(Rf[:, :-1])) * np.sign(np.diag(Rr[:, :-1]))
+    np.testing.assert_allclose(Rf, sign[:, None] * Rr, rtol=0, atol=1e-10 * np.abs(Rr).max())
+    cov = ref.covariance()
+    np.testing.assert_allclose(fast.covariance(), cov, rtol=0, atol=1e-10 * np.abs(cov).max())
+
+
+@needs_numba
+@pytest.mark.parametrize('compiled', [True, False])
+def test_estimate_equals_the_normal_equations(compiled: bool) -> None:
+    """Well-conditioned data: θ̂ = θ0 + S(I + AᵀA)⁻¹Aᵀb from the Gram matrix (closed form)."""
+    truth, base = _priors()
+    prior = AdaptiveRigidBodyPrior.from_prior(base, noise_std=2.0, stiction_velocity=0.1)
+    prior.compiled = compiled
+    rng = np.random.default_rng(12)
+    X = _states(rng, 300)
+    T = truth(X) + rng.normal(0, 2.0, (300, N))
+    for k in range(0, 300, 7):
+        prior.update(X[k:k + 7], T[k:k + 7])
+    Y = prior.regressor(X)  # (300, N, p)
+    keep = np.abs(X[:, N:2 * N]) >= 0.1
+    A = (Y * prior.theta_std)[keep] / 2.0
+    b = (T - Y @ prior.theta0)[keep] / 2.0
+    phi = np.linalg.solve(np.eye(prior.n_params) + A.T @ A, A.T @ b)
+    expected = prior.theta0 + prior.theta_std * phi
+    np.testing.assert_allclose(prior.estimate(), expected, rtol=0,
+                               atol=1e-10 * np.abs(expected).max())
+
+
+def test_rnea_evaluation_equals_the_regressor_for_any_theta() -> None:
+    _, base = _priors()
+    prior = AdaptiveRigidBodyPrior.from_prior(base)
+    rng = np.random.default_rng(13)
+    X = _states(rng, 25)
+    Y = prior.regressor(X)
+    th = prior.theta0 * rng.uniform(0.5, 1.5, prior.n_params) + rng.normal(0, 0.05,
+                                                                           prior.n_params)
+    th[0] = -0.7  # an unphysical (negative) mass is still linear algebra
+    massless = th.copy()
+    massless[10:14] = 0.0  # body 2 without mass and first moment: rotational inertia only
+    for theta in (prior.theta0, th, massless):
+        assert prior._rnea_model(theta) is not None  # the RNEA path is used
+        ref = Y @ theta
+        got = prior.torques(X, theta)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+    odd = th.copy()
+    odd[10] = 0.0  # first moment without mass: no Inertia form, the regressor serves
+    assert prior._rnea_model(odd) is None
+    np.testing.assert_array_equal(prior.torques(X, odd), Y @ odd)
+    prior.adopt(th)
+    np.testing.assert_allclose(prior(X), Y @ th, rtol=0, atol=1e-10 * np.abs(Y @ th).max())
+
+
+def test_evaluate_and_update_is_the_serving_torques_then_update() -> None:
+    truth, base = _priors()
+    a = AdaptiveRigidBodyPrior.from_prior(base)
+    b = AdaptiveRigidBodyPrior.from_prior(base)
+    rng = np.random.default_rng(14)
+    X0 = _states(rng, 50)
+    for p in (a, b):
+        p.update(X0, truth(X0))
+        p.adopt()
+    X = _states(rng, 3)
+    T = truth(X)
+    np.testing.assert_array_equal(a.evaluate_and_update(X, T), b.regressor(X) @ b.theta)
+    b.update(X, T)
+    np.testing.assert_array_equal(a.sqrt_info, b.sqrt_info)
+    np.testing.assert_array_equal(a.n_rows, b.n_rows)
+    with pytest.raises(ValueError, match='tau'):
+        a.evaluate_and_update(X, T[:, :2])

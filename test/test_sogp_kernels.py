@@ -299,3 +299,42 @@ def test_no_compilation_after_construction():
     b.update_output(0, X[300], float(Y[300, 0]), 300)
     b.rebuild(2, extra_X=X[301:340], extra_y=Y[301:340, 2])
     assert [len(k.signatures) for k in kernels] == before
+
+
+@needs_numba
+@pytest.mark.parametrize('include_noise', [False, True])
+def test_compiled_small_batch_prediction_matches_numpy(include_noise):
+    a, b = _banks(seed=5)
+    X, Y = _stream(400, seed=6)
+    for x, y in zip(X, Y, strict=True):
+        a.observe(x, y)
+        b.observe(x, y)
+    T = np.random.default_rng(7).uniform(-2, 2, (10, 4))  # a /reference-sized batch
+    ma, va = a.predict_unchecked(T, True, include_noise)  # numpy broadcasting path
+    mb, vb = b.predict_unchecked(T, True, include_noise)  # compiled loop over the rows
+    np.testing.assert_allclose(mb, ma, rtol=0, atol=RTOL * np.abs(ma).max())
+    np.testing.assert_allclose(vb, va, rtol=0, atol=RTOL * va.max())
+    mm, none = b.predict_unchecked(T, False)
+    assert none is None
+    np.testing.assert_allclose(mm, ma, rtol=0, atol=RTOL * np.abs(ma).max())
+    for t, m in zip(T, mb, strict=True):  # row by row = the single-input kernel
+        np.testing.assert_allclose(b.predict_mean_unchecked(t), m, rtol=RTOL, atol=1e-14)
+
+
+@needs_numba
+def test_givens_fold_gives_the_information_and_triangular_form():
+    rng = np.random.default_rng(8)
+    p = 7
+    R0 = np.triu(rng.normal(size=(p, p))) + 3 * np.eye(p)
+    Rz = np.hstack([R0, rng.normal(size=(p, 1))])
+    rows = rng.normal(size=(5, p + 1))
+    rows[:, :2] = 0.0  # leading zeros, as a regressor row of a later joint has
+    # RᵀR grows by AᵀA and Rᵀz by Aᵀb (rows = [A | b]); the residual of b leaves (the RSS)
+    expected = (Rz.T @ Rz + rows.T @ rows)[:, :p]
+    out = Rz.copy()
+    sogp_kernels.givens_fold(out, rows.copy())
+    assert np.all(np.tril(out[:, :-1], -1) == 0.0)
+    np.testing.assert_allclose((out.T @ out)[:, :p], expected, rtol=0,
+                               atol=1e-12 * np.abs(expected).max())
+    assert np.all(np.sign(np.diag(out)) == np.sign(np.diag(R0)))  # signs kept, |R_ii| grows
+    assert np.all(np.abs(np.diag(out)) >= np.abs(np.diag(R0)))
