@@ -180,10 +180,10 @@ class AdaptiveRigidBodyPrior:
         self.n_rows = np.zeros(n, np.int64)  # rows learned per joint
         self.n_rejected = np.zeros(n, np.int64)  # rows rejected as at rest
         self._compiled = False
+        self._chain: tuple[np.ndarray, ...] | None = None  # the compiled dynamics' model arrays
         self.compiled = compiled
         self._nb10 = p - 4 * n
         self._diag = np.arange(n) * (p + 1) + self._nb10  # flat (n·p) index of column nb10 + j
-        self._rnea_cache: list[tuple[bytes, Any, Any]] = []  # (theta bytes, model, data)
         self._row = np.zeros(p + 1)  # work row of the compiled fold
 
     @property
@@ -202,7 +202,12 @@ class AdaptiveRigidBodyPrior:
         self._fold()  # pending rows of the reference path go in first
         self._compiled = bool(sogp_kernels.AVAILABLE if value is None else value)
         if self._compiled:
+            from . import rigid_body_kernels
+
             sogp_kernels.warm_up()
+            rigid_body_kernels.warm_up()
+            if self._chain is None:  # None again for joints the kernels do not support
+                self._chain = rigid_body_kernels.chain_of(self.model)
 
     @classmethod
     def from_prior(cls, prior: RigidBodyPrior, relative_std: float = 0.2,
@@ -263,6 +268,12 @@ class AdaptiveRigidBodyPrior:
         nb10 = self.n_params - 4 * n
         N = A.shape[0]
         Y = np.zeros((N, n, self.n_params))
+        if self._chain is not None and self._compiled:
+            from . import rigid_body_kernels
+
+            rigid_body_kernels.regressor(*self._chain, self.velocity_scale,
+                                         np.ascontiguousarray(A), Y)
+            return Y
         qd = A[:, n:2 * n]
         s = np.tanh(qd / self.velocity_scale) if self.velocity_scale > 0 else np.sign(qd)
         pin, model, data = self._pin, self.model, self.data
@@ -281,79 +292,21 @@ class AdaptiveRigidBodyPrior:
         """
         Torques (N, n) N·m of X (N, 3n) with parameters ``theta`` (p,) (None = serving).
 
-        Evaluated as Y(x)·θ without forming Y: ``pinocchio.rnea`` of a model whose body
-        inertias are θ's (``Inertia.FromDynamicParameters``; RNEA is linear in them) plus the
-        armature and friction columns, ≈ 4× cheaper than the regressor.  Used only where it
-        reproduces Y·θ to 1e-12 relative at check states (else, e.g. a body mass near 0 in θ,
-        the regressor; `_rnea_model`).
+        Compiled: the Newton-Euler kernel of ``rigid_body_kernels`` (Y·θ without forming Y, any
+        θ); reference: ``regressor(X) @ theta`` with Pinocchio's regressor.
         """
         th = self.theta if theta is None else np.asarray(theta, dtype=float)
         A = _check_inputs(X, self.n_joints)
         if th.shape != (self.n_params,):
             raise ValueError(f'theta must have shape ({self.n_params},), got {th.shape}')
-        md = self._rnea_model(th)
-        if md is None:
-            return self._regressor(A) @ th
-        return self._rnea_torques(A, th, md[0], md[1])
+        if self._chain is not None and self._compiled:
+            from . import rigid_body_kernels
 
-    def _rnea_torques(self, A: np.ndarray, th: np.ndarray, model: Any, data: Any) -> np.ndarray:
-        """Y(A)·θ via RNEA on the θ model plus the linear joint columns; A (N, 3n) checked."""
-        n = self.n_joints
-        N = A.shape[0]
-        out = np.empty((N, n))
-        rnea = self._pin.rnea
-        for i in range(N):
-            out[i] = rnea(model, data, A[i, :n], A[i, n:2 * n], A[i, 2 * n:])
-        qd = A[:, n:2 * n]
-        s = np.tanh(qd / self.velocity_scale) if self.velocity_scale > 0 else np.sign(qd)
-        b = self._nb10
-        out += th[b:b + n] * A[:, 2 * n:]
-        out += th[b + n:b + 2 * n] * qd
-        out += th[b + 2 * n:b + 3 * n] * s
-        out += th[b + 3 * n:] * np.abs(s)
-        return out
-
-    def _rnea_model(self, th: np.ndarray) -> tuple[Any, Any] | None:
-        """
-        (model, data) whose RNEA is Y·θ[:10·bodies], or None where that is not exact.
-
-        Built once per θ (the serving one and a build's refresh target: two cached).  The check
-        compares with the regressor at 4 fixed random states, 1e-12 relative: the inertia
-        conversion divides the first moment by the mass, which loses digits as the mass → 0.
-        """
-        key = th.tobytes()
-        for k, model, data in self._rnea_cache:
-            if k == key:
-                return None if model is None else (model, data)
-        pin, n, b = self._pin, self.n_joints, self._nb10
-        model = self.model.copy()
-        ok = True
-        with np.errstate(all='ignore'):
-            for i in range(1, model.njoints):
-                v = th[10 * (i - 1):10 * i]
-                if v[0] == 0.0 and not np.any(v[1:4]):  # a massless body: rotational inertia
-                    xx, xy, yy, xz, yz, zz = v[4:]
-                    model.inertias[i] = pin.Inertia(0.0, np.zeros(3), np.array(
-                        [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
-                elif np.isfinite(v[0]) and v[0] != 0.0:
-                    model.inertias[i] = pin.Inertia.FromDynamicParameters(v)
-                else:  # a first moment without mass has no Inertia form
-                    ok = False
-                    break
-        data = model.createData() if ok else None
-        if ok:
-            rng = np.random.default_rng(12)
-            A = np.hstack([rng.uniform(-2, 2, (4, n)), rng.uniform(-1, 1, (4, n)),
-                           rng.uniform(-3, 3, (4, n))])
-            ref = self._regressor(A) @ th
-            with np.errstate(all='ignore'):
-                got = self._rnea_torques(A, th, model, data)
-            scale = np.abs(self._regressor(A)[:, :, :b] * th[:b]).sum(axis=2).max()
-            ok = bool(np.all(np.abs(got - ref) <= 1e-12 * (1.0 + scale)))
-        if not ok:
-            model = data = None
-        self._rnea_cache = [(key, model, data)] + self._rnea_cache[:1]
-        return None if model is None else (model, data)
+            out = np.empty((A.shape[0], self.n_joints))
+            rigid_body_kernels.torques(*self._chain, np.ascontiguousarray(th),
+                                       self.velocity_scale, np.ascontiguousarray(A), out)
+            return out
+        return self._regressor(A) @ th
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Torques (N, n) N·m for rows x = [q, qd, qdd] of X (N, 3n), serving parameters."""

@@ -316,28 +316,37 @@ def test_estimate_equals_the_normal_equations(compiled: bool) -> None:
                                atol=1e-10 * np.abs(expected).max())
 
 
-def test_rnea_evaluation_equals_the_regressor_for_any_theta() -> None:
-    _, base = _priors()
-    prior = AdaptiveRigidBodyPrior.from_prior(base)
+@needs_numba
+@pytest.mark.parametrize('robot', ['puma', 'sample'])
+def test_compiled_dynamics_equal_pinocchio_for_any_theta(robot: str) -> None:
+    """Compiled regressor = Pinocchio's; compiled τ(θ) = Pinocchio regressor · θ for any θ."""
+    if robot == 'puma':
+        _, base = _priors()
+    else:  # RX / RY / RZ joints and a branching-free chain of another robot
+        base = RigidBodyPrior(pin.buildSampleModelManipulator(), 'full')
+    fast, ref = _pair(base)
+    assert fast._chain is not None
     rng = np.random.default_rng(13)
     X = _states(rng, 25)
-    Y = prior.regressor(X)
-    th = prior.theta0 * rng.uniform(0.5, 1.5, prior.n_params) + rng.normal(0, 0.05,
-                                                                           prior.n_params)
+    Y = ref.regressor(X)  # Pinocchio's computeJointTorqueRegressor + the joint columns
+    np.testing.assert_allclose(fast.regressor(X), Y, rtol=0, atol=1e-12 * np.abs(Y).max())
+    th = fast.theta0 * rng.uniform(0.5, 1.5, fast.n_params) + rng.normal(0, 0.05,
+                                                                        fast.n_params)
     th[0] = -0.7  # an unphysical (negative) mass is still linear algebra
     massless = th.copy()
-    massless[10:14] = 0.0  # body 2 without mass and first moment: rotational inertia only
-    for theta in (prior.theta0, th, massless):
-        assert prior._rnea_model(theta) is not None  # the RNEA path is used
-        ref = Y @ theta
-        got = prior.torques(X, theta)
-        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+    massless[10:14] = 0.0  # body 2 without mass and first moment
     odd = th.copy()
-    odd[10] = 0.0  # first moment without mass: no Inertia form, the regressor serves
-    assert prior._rnea_model(odd) is None
-    np.testing.assert_array_equal(prior.torques(X, odd), Y @ odd)
-    prior.adopt(th)
-    np.testing.assert_allclose(prior(X), Y @ th, rtol=0, atol=1e-10 * np.abs(Y @ th).max())
+    odd[10] = 0.0  # a first moment without mass
+    for theta in (fast.theta0, th, massless, odd):
+        expected = Y @ theta
+        got = fast.torques(X, theta)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+        np.testing.assert_array_equal(ref.torques(X, theta), expected)  # reference path
+    fast.adopt(th)
+    np.testing.assert_allclose(fast(X[3]), Y[3:4] @ th, rtol=0, atol=1e-10)
+    rnea = base(X)  # the a-priori model: Pinocchio's RNEA (with armature) + its friction
+    got = fast.torques(X, fast.theta0)
+    np.testing.assert_allclose(got, rnea, rtol=0, atol=1e-10 * np.abs(rnea).max())
 
 
 def test_evaluate_and_update_is_the_serving_torques_then_update() -> None:
