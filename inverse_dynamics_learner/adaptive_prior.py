@@ -185,6 +185,7 @@ class AdaptiveRigidBodyPrior:
         self._nb10 = p - 4 * n
         self._diag = np.arange(n) * (p + 1) + self._nb10  # flat (n·p) index of column nb10 + j
         self._row = np.zeros(p + 1)  # work row of the compiled fold
+        self._inv_noise = 1.0 / self.noise_std
 
     @property
     def compiled(self) -> bool:
@@ -355,17 +356,19 @@ class AdaptiveRigidBodyPrior:
 
     def _learn(self, A: np.ndarray, T: np.ndarray, Y: np.ndarray) -> int:
         """``update`` of checked rows A (N, 3n), T (N, n) with their regressor Y (N, n, p)."""
+        if self._compiled:  # fold at once, row by row: O(p²) per row, no batch spike
+            from .sogp_kernels import fold_regressor
+
+            return int(fold_regressor(self.sqrt_info, Y, np.ascontiguousarray(T),
+                                      np.ascontiguousarray(A), self.theta0, self.theta_std,
+                                      self._inv_noise, self.stiction_velocity, self.n_rows,
+                                      self.n_rejected, self._row))
         n = self.n_joints
         keep = np.abs(A[:, n:2 * n]) >= self.stiction_velocity  # (N, n)
         w = keep / self.noise_std  # W½ per row, 0 for rejected rows
         n_keep = int(keep.sum())
         self.n_rows += keep.sum(axis=0)
         self.n_rejected += A.shape[0] - keep.sum(axis=0)
-        if self._compiled:  # fold at once, row by row: O(p²) per row, no batch spike
-            from .sogp_kernels import fold_regressor
-
-            fold_regressor(self.sqrt_info, Y, T, self.theta0, self.theta_std, w, self._row)
-            return n_keep
         Aw = (Y * self.theta_std) * w[:, :, None]  # (N, n, p)
         b = (T - Y @ self.theta0) * w
         rows = keep.reshape(-1)

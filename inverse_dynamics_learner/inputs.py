@@ -51,6 +51,12 @@ def joint_inputs(q: Any, qd: Any, qdd: Any, n_joints: int) -> tuple[np.ndarray, 
         X = np.concatenate((q, qd, qdd))
         if np.isfinite(X).all():
             return X[None, :], True
+    if (type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray
+            and q.ndim == 2 and q.shape == qd.shape == qdd.shape and q.shape[1] == n
+            and q.dtype == qd.dtype == qdd.dtype == np.float64):  # fast path: a batch
+        X = np.concatenate((q, qd, qdd), axis=1)
+        if np.isfinite(X).all():
+            return X, False
     arrs = []
     for name, value in (('q', q), ('qd', qd), ('qdd', qdd)):
         try:

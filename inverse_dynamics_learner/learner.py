@@ -367,12 +367,16 @@ class SogpLearner:
 
     def gp_inputs(self, X: np.ndarray, scaling: InputScaling | None = None) -> np.ndarray:
         """GP inputs (N, n_gp_inputs) of X (N, 3n): scaled x, then tanh(qd/v) if enabled."""
-        Z = (self.scaling if scaling is None else scaling).transform(X)
+        sc = self.scaling if scaling is None else scaling
         if self.friction_features <= 0:
-            return Z
-        n = self.n_joints
-        F = X[:, n:2 * n] * (1.0 / self.friction_features)
-        return np.concatenate((Z, np.tanh(F, out=F)), axis=1)  # = np.hstack, cheaper
+            return sc.transform(X)
+        n, d = self.n_joints, self.n_inputs
+        Z = np.empty((X.shape[0], d + n))  # = hstack(transform(X), tanh(qd/v)), in place
+        sc.transform_into(X, Z[:, :d])
+        F = Z[:, d:]
+        np.multiply(X[:, n:2 * n], 1.0 / self.friction_features, out=F)
+        np.tanh(F, out=F)
+        return Z
 
     def _guard_weight(self, var: np.ndarray) -> np.ndarray:
         """Return the std-guard weights (N, n) in [0, 1] of latent variances var (N, n) (N·m)²."""

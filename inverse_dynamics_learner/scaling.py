@@ -132,6 +132,12 @@ class InputScaling:
         """Scaled inputs z (N, d) or (d,) from X of the same shape (no validation)."""
         return (X - self.offset) * self._inv
 
+    def transform_into(self, X: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``transform(X)`` written into ``out`` (same shape as X, e.g. a column block); out."""
+        np.subtract(X, self.offset, out=out)
+        out *= self._inv
+        return out
+
     def inverse(self, Z: np.ndarray) -> np.ndarray:
         """Original-unit inputs from scaled ones, (N, d) or (d,)."""
         return Z * self.scale + self.offset

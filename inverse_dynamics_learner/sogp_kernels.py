@@ -351,20 +351,28 @@ def _givens_fold(Rz, rows):  # noqa: ANN001, ANN202
         givens_row(Rz, rows[r])
 
 
-def _fold_regressor(Rz, Y, T, theta0, theta_std, w, row):  # noqa: ANN001, ANN202
+def _fold_regressor(Rz, Y, T, A, theta0, theta_std, inv_noise, stiction, n_rows,  # noqa
+                    n_rejected, row):
     """
     Fold the weighted rows of samples into [R | z]: row (i, j) = w_ij·[Y_ij∘s | τ_ij − Y_ij·θ0].
 
-    Y (N, n, p) regressor, T (N, n) torques, theta0 and theta_std (p,), w (N, n) weights W½
-    (0 = skip the row), row (p + 1,) work space.  Same rows as the reference path of
-    ``AdaptiveRigidBodyPrior`` builds in numpy, folded one by one (`_givens_row`).
+    Y (N, n, p) regressor, T (N, n) torques, A (N, 3n) the states [q, qd, qdd] (rad, rad/s,
+    rad/s²), theta0 and theta_std (p,), inv_noise (n,) 1/σ_j.  Row (i, j) is learned (weight
+    w_ij = 1/σ_j, counted in n_rows[j]) if |qd_ij| >= stiction, else skipped (n_rejected[j]).
+    row (p + 1,) is work space.  Returns the number of rows learned.  Same rows as the reference
+    path of ``AdaptiveRigidBodyPrior`` builds in numpy, folded one by one (`_givens_row`).
     """
     p = Y.shape[2]
+    n = Y.shape[1]
+    learned = 0
     for i in range(Y.shape[0]):
-        for j in range(Y.shape[1]):
-            wij = w[i, j]
-            if wij == 0.0:
+        for j in range(n):
+            if not abs(A[i, n + j]) >= stiction:
+                n_rejected[j] += 1
                 continue
+            n_rows[j] += 1
+            learned += 1
+            wij = inv_noise[j]
             acc = 0.0
             for k in range(p):
                 y = Y[i, j, k]
@@ -372,6 +380,7 @@ def _fold_regressor(Rz, Y, T, theta0, theta_std, w, row):  # noqa: ANN001, ANN20
                 row[k] = (y * theta_std[k]) * wij
             row[p] = (T[i, j] - acc) * wij
             givens_row(Rz, row)
+    return learned
 
 
 _delete_one = _jit(_delete_one)
@@ -486,7 +495,8 @@ def warm_up() -> None:
                  np.zeros((4, n)))
     givens_fold(np.hstack([np.eye(2), np.zeros((2, 1))]), np.ones((2, 3)))
     fold_regressor(np.hstack([np.eye(2), np.zeros((2, 1))]), np.ones((1, 2, 2)), np.ones((1, 2)),
-                   np.ones(2), np.ones(2), np.ones((1, 2)), np.zeros(3))
+                   np.ones((1, 6)), np.ones(2), np.ones(2), np.ones(2), 0.01,
+                   np.zeros(2, np.int64), np.zeros(2, np.int64), np.zeros(3))
     Kf, e = np.zeros((4, 4)), np.zeros(6)
     ard_neg_sq_dists(X, w[0], e)
     ard_fill_kernel(e, 1.0, Kf)
