@@ -328,8 +328,8 @@ class SogpLearner:
         self.adaptive_prior = bool(getattr(prior, 'adaptive', False))
         self._evaluate_and_update = getattr(prior, 'evaluate_and_update', None) if (
             self.adaptive_prior) else None
-        if self.adaptive_prior and hasattr(prior, 'compiled'):  # the prior's fold follows
-            prior.compiled = self.gp.compiled
+        if hasattr(prior, 'compiled') and not self.gp.compiled:  # a full numpy reference:
+            prior.compiled = False  # the rigid-body priors' Pinocchio path (and scipy fold)
         self.prior_refresh_samples = int(prior_refresh_samples)
         self._rb_x = np.zeros((self.replay_size if self.adaptive_prior else 0, d))
         self._rb_t = np.zeros((self._rb_x.shape[0], n))

@@ -135,6 +135,11 @@ class RigidBodyPrior:
         field for it, so a URDF-built model has none).
     coulomb_velocity_scale:
         tanh scale (rad/s) of the Coulomb term when ``friction="urdf"``.
+    compiled:
+        evaluate batches in the numba Newton-Euler kernel of ``rigid_body_kernels`` (True; the
+        model's inertias and armature as parameters, equal to Pinocchio to rounding), or one
+        Pinocchio call per state (False, the reference); None (default) = numba when importable
+        and the joints are supported.  Settable later (``prior.compiled = False``).
 
     """
 
@@ -145,6 +150,7 @@ class RigidBodyPrior:
         friction: Callable[[np.ndarray], np.ndarray] | str | None = None,
         armature: Any = None,
         coulomb_velocity_scale: float = 0.05,
+        compiled: bool | None = None,
     ) -> None:
         import pinocchio as pin
 
@@ -197,11 +203,53 @@ class RigidBodyPrior:
         self.mode = mode
         self.friction = friction
         self.n_joints = int(model.nv)
+        self._chain: tuple[np.ndarray, ...] | None = None
+        self._compiled = False
+        self.compiled = compiled
+
+    @property
+    def compiled(self) -> bool:
+        """Whether batches are evaluated by the compiled kernel (see the class docstring)."""
+        return self._compiled
+
+    @compiled.setter
+    def compiled(self, value: bool | None) -> None:
+        from . import rigid_body_kernels, sogp_kernels
+
+        if value is not None and not isinstance(value, bool | np.bool_):
+            raise ValueError(f'compiled must be True, False or None, got {value!r}')
+        chain = rigid_body_kernels.chain_of(self.model) if sogp_kernels.AVAILABLE else None
+        if value and chain is None:
+            raise ValueError('compiled=True needs numba and a chain of revolute joints')
+        self._compiled = chain is not None and value is not False
+        if self._compiled:
+            rigid_body_kernels.warm_up()
+            n, nb = self.n_joints, self.model.njoints - 1
+            theta = np.zeros(10 * nb + 4 * n)  # inertias and armature; friction comes apart
+            for i in range(1, self.model.njoints):
+                theta[10 * (i - 1):10 * i] = self.model.inertias[i].toDynamicParameters()
+            theta[10 * nb:10 * nb + n] = self.model.armature
+            self._theta = theta
+            self._chain = chain
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Torques (N, n) N·m for rows x = [q, qd, qdd] of X (N, 3n)."""
         A = _check_inputs(X, self.n_joints)
         n = self.n_joints
+        if self._compiled:
+            from . import rigid_body_kernels
+
+            out = np.empty((A.shape[0], n))
+            if self.mode == 'gravity':  # G(q) = RNEA at rest
+                A = np.concatenate([A[:, :n], np.zeros((A.shape[0], 2 * n))], axis=1)
+            rigid_body_kernels.torques(*self._chain, self._theta, 0.0,
+                                       np.ascontiguousarray(A), out)
+            if self.mode == 'full' and self.friction is not None:
+                f = np.asarray(self.friction(A[:, n:2 * n]), dtype=float)
+                if f.shape != out.shape:
+                    raise ValueError(f'friction must return shape {out.shape}, got {f.shape}')
+                out += f
+            return out
         out = np.empty((A.shape[0], n))
         pin, model, data = self._pin, self.model, self.data
         if self.mode == 'gravity':

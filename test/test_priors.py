@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import json
 
+from inverse_dynamics_learner import sogp_kernels
 from inverse_dynamics_learner.priors import (
     describe_prior,
     make_prior,
@@ -176,3 +177,20 @@ def test_bad_arguments(tmp_path):
     with pytest.raises(ValueError, match='finite'):
         prior(np.full((1, 18), np.nan))
     assert ZeroPrior(2)(np.ones((4, 6))).shape == (4, 2)
+
+
+@pytest.mark.skipif(not sogp_kernels.AVAILABLE, reason='numba not importable')
+@pytest.mark.parametrize('mode', ['full', 'gravity'])
+def test_compiled_prior_equals_the_pinocchio_path(mode):
+    model = pin.buildSampleModelManipulator()
+    n = model.nv
+    X = _samples(model, 15, seed=4)
+    kw = {'friction': lambda qd: 0.3 * qd + np.tanh(qd)} if mode == 'full' else {}
+    fast = RigidBodyPrior(model, mode, armature=np.linspace(0.1, 0.6, n), **kw)
+    ref = RigidBodyPrior(model, mode, armature=np.linspace(0.1, 0.6, n), compiled=False, **kw)
+    assert fast.compiled and not ref.compiled
+    want = ref(X)  # one pinocchio.rnea / computeGeneralizedGravity call per row
+    np.testing.assert_allclose(fast(X), want, rtol=0, atol=1e-11 * np.abs(want).max())
+    np.testing.assert_allclose(fast(X[0]), want[:1], rtol=0, atol=1e-11 * np.abs(want).max())
+    fast.compiled = False
+    np.testing.assert_array_equal(fast(X), want)
