@@ -346,8 +346,8 @@ class AdaptiveRigidBodyPrior:
         """
         A = np.asarray(X, dtype=float)
         T = np.asarray(tau, dtype=float)
-        if A.ndim != 2 or A.shape[1] != 3 * self.n_joints or T.shape != (A.shape[0],
-                                                                          self.n_joints):
+        n = self.n_joints
+        if A.ndim != 2 or A.shape[1] != 3 * n or T.shape != (A.shape[0], n):
             raise ValueError(f'X must be (N, {3 * self.n_joints}) and tau (N, {self.n_joints})')
         Y = self._regressor(A)
         out = Y @ self.theta

@@ -330,8 +330,8 @@ def test_compiled_dynamics_equal_pinocchio_for_any_theta(robot: str) -> None:
     X = _states(rng, 25)
     Y = ref.regressor(X)  # Pinocchio's computeJointTorqueRegressor + the joint columns
     np.testing.assert_allclose(fast.regressor(X), Y, rtol=0, atol=1e-12 * np.abs(Y).max())
-    th = fast.theta0 * rng.uniform(0.5, 1.5, fast.n_params) + rng.normal(0, 0.05,
-                                                                        fast.n_params)
+    p = fast.n_params
+    th = fast.theta0 * rng.uniform(0.5, 1.5, p) + rng.normal(0, 0.05, p)
     th[0] = -0.7  # an unphysical (negative) mass is still linear algebra
     massless = th.copy()
     massless[10:14] = 0.0  # body 2 without mass and first moment
