@@ -207,6 +207,7 @@ class AdaptiveRigidBodyPrior:
 
             sogp_kernels.warm_up()
             rigid_body_kernels.warm_up()
+            self._rbk, self._fold_kernel = rigid_body_kernels, sogp_kernels.fold_regressor
             if self._chain is None:  # None again for joints the kernels do not support
                 self._chain = rigid_body_kernels.chain_of(self.model)
 
@@ -270,9 +271,7 @@ class AdaptiveRigidBodyPrior:
         N = A.shape[0]
         Y = np.zeros((N, n, self.n_params))
         if self._chain is not None and self._compiled:
-            from . import rigid_body_kernels
-
-            rigid_body_kernels.regressor(*self._chain, self.velocity_scale,
+            self._rbk.regressor(*self._chain, self.velocity_scale,
                                          np.ascontiguousarray(A), Y)
             return Y
         qd = A[:, n:2 * n]
@@ -301,11 +300,9 @@ class AdaptiveRigidBodyPrior:
         if th.shape != (self.n_params,):
             raise ValueError(f'theta must have shape ({self.n_params},), got {th.shape}')
         if self._chain is not None and self._compiled:
-            from . import rigid_body_kernels
-
             out = np.empty((A.shape[0], self.n_joints))
-            rigid_body_kernels.torques(*self._chain, np.ascontiguousarray(th),
-                                       self.velocity_scale, np.ascontiguousarray(A), out)
+            self._rbk.torques(*self._chain, np.ascontiguousarray(th), self.velocity_scale,
+                              np.ascontiguousarray(A), out)
             return out
         return self._regressor(A) @ th
 
@@ -357,9 +354,7 @@ class AdaptiveRigidBodyPrior:
     def _learn(self, A: np.ndarray, T: np.ndarray, Y: np.ndarray) -> int:
         """``update`` of checked rows A (N, 3n), T (N, n) with their regressor Y (N, n, p)."""
         if self._compiled:  # fold at once, row by row: O(p²) per row, no batch spike
-            from .sogp_kernels import fold_regressor
-
-            return int(fold_regressor(self.sqrt_info, Y, np.ascontiguousarray(T),
+            return int(self._fold_kernel(self.sqrt_info, Y, np.ascontiguousarray(T),
                                       np.ascontiguousarray(A), self.theta0, self.theta_std,
                                       self._inv_noise, self.stiction_velocity, self.n_rows,
                                       self.n_rejected, self._row))

@@ -98,6 +98,7 @@ class _Build:
         self.prefix_pos = 0
         self.next_id = next_id
         self.theta: np.ndarray | None = None  # adaptive prior's parameters for a refresh
+        self.joint_index = np.array(joints, np.int64)  # joints as an index array
 
 
 PriorFn = Callable[[np.ndarray], np.ndarray]
@@ -542,10 +543,12 @@ class SogpLearner:
         ``theta`` None: the serving prior (rows older than the last prior swap are recomputed
         from the raw samples); else the adaptive prior with parameters ``theta`` (all rows).
         """
+        if theta is not None:  # every row against the build's prior (same values as below)
+            return self._rb_t[rows] - self.prior.torques(self._rb_x[rows], theta)
         R = self._rb_r[rows]
         if not self.adaptive_prior:
             return R
-        stale = np.ones(len(rows), bool) if theta is not None else ids < self._prior_fresh_id
+        stale = ids < self._prior_fresh_id
         if stale.any():
             rs = rows[stale]
             R = R.copy()
@@ -631,8 +634,8 @@ class SogpLearner:
             ids = np.arange(b.next_id, b.next_id + count, dtype=np.int64)
             rows = ids % self.replay_size
             R = self._replay_residuals(rows, ids, b.theta)
-            if self._rb_m[rows][:, b.joints].all():  # every label of those joints is learned
-                b.shadow.update_batch(self._rb_z[rows], R, ids, outputs=b.joints)
+            if self._rb_m[rows[:, None], b.joint_index].all():  # all labels of those joints
+                b.shadow.update_batch(self._rb_z[rows], R, ids, outputs=b.joint_index)
             else:  # some joints were stuck: per sample, only the labels that are learned
                 for k, (i, sample_id) in enumerate(zip(rows, ids, strict=True)):
                     for j in b.joints:

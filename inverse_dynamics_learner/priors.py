@@ -224,6 +224,7 @@ class RigidBodyPrior:
         self._compiled = chain is not None and value is not False
         if self._compiled:
             rigid_body_kernels.warm_up()
+            self._rbk = rigid_body_kernels
             n, nb = self.n_joints, self.model.njoints - 1
             theta = np.zeros(10 * nb + 4 * n)  # inertias and armature; friction comes apart
             for i in range(1, self.model.njoints):
@@ -237,13 +238,10 @@ class RigidBodyPrior:
         A = _check_inputs(X, self.n_joints)
         n = self.n_joints
         if self._compiled:
-            from . import rigid_body_kernels
-
             out = np.empty((A.shape[0], n))
             if self.mode == 'gravity':  # G(q) = RNEA at rest
                 A = np.concatenate([A[:, :n], np.zeros((A.shape[0], 2 * n))], axis=1)
-            rigid_body_kernels.torques(*self._chain, self._theta, 0.0,
-                                       np.ascontiguousarray(A), out)
+            self._rbk.torques(*self._chain, self._theta, 0.0, np.ascontiguousarray(A), out)
             if self.mode == 'full' and self.friction is not None:
                 f = np.asarray(self.friction(A[:, n:2 * n]), dtype=float)
                 if f.shape != out.shape:
