@@ -338,3 +338,30 @@ def test_givens_fold_gives_the_information_and_triangular_form():
                                atol=1e-12 * np.abs(expected).max())
     assert np.all(np.sign(np.diag(out)) == np.sign(np.diag(R0)))  # signs kept, |R_ii| grows
     assert np.all(np.abs(np.diag(out)) >= np.abs(np.diag(R0)))
+
+
+@needs_numba
+def test_no_compilation_in_the_default_learner_after_construction():
+    """The adaptive prior's and the batch kernels are compiled at construction (no JIT later)."""
+    from inverse_dynamics_learner import rigid_body_kernels
+    from inverse_dynamics_learner.adaptive_prior import AdaptiveRigidBodyPrior
+    from inverse_dynamics_learner.priors import RigidBodyPrior
+    from sim_node.puma560 import build_model, default_puma560
+
+    base = RigidBodyPrior(build_model(default_puma560()), 'full')
+    learner = SogpLearner(6, AdaptiveRigidBodyPrior.from_prior(base), prior_refresh_samples=50,
+                          replay_size=200, std_guard=1.0)
+    kernels = (rigid_body_kernels.torques, rigid_body_kernels.regressor,
+               sogp_kernels.fold_regressor, sogp_kernels.predict_many)
+    before = [len(k.signatures) for k in kernels]
+    assert all(before)
+    rng = np.random.default_rng(10)
+    X = rng.uniform(-1, 1, (300, 18))
+    T = base(X)
+    for t in range(300):
+        learner.observe(X[t, :6], X[t, 6:12], X[t, 12:], T[t])
+        learner.tick()
+        learner.predict(X[t:t + 10, :6], X[t:t + 10, 6:12], X[t:t + 10, 12:])
+    assert learner.n_prior_refreshes > 0  # refresh builds ran (replay residuals, swaps)
+    base(X[:3])
+    assert [len(k.signatures) for k in kernels] == before
