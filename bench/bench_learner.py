@@ -97,6 +97,8 @@ def make_stream(n: int, kind: str, seed: int = 0, start: int = 0, truth=None):
     return q, qd, qdd, tau
 
 
+#: states per /reference in the batch-predict column (``--reference-points``)
+REFERENCE_POINTS = 10
 #: thread CPU time (µs) of the calls timed last by `timed`, per call
 LAST_CPU: list[np.ndarray] = []
 
@@ -172,7 +174,8 @@ def run(which: str, max_basis: int, checkpoints: list[int], reps: int, kind: str
         st_args = [(q[j], qd[j], qdd[j]) for j in range(i, i + reps)]
         t_mean = timed(learner.predict_mean, st_args)
         t_pred = timed(learner.predict, st_args)
-        ref_args = [(q[j:j + 10], qd[j:j + 10], qdd[j:j + 10]) for j in range(i, i + reps)]
+        k = REFERENCE_POINTS
+        ref_args = [(q[j:j + k], qd[j:j + k], qdd[j:j + k]) for j in range(i, i + reps)]
         t_ref = timed(learner.predict, ref_args)
         t_tick = timed(learner.tick, [()] * reps)
         cpu_total = LAST_CPU[0] + LAST_CPU[2] + LAST_CPU[4]  # observe + predict + tick
@@ -255,6 +258,9 @@ def main() -> None:
                     help='0 with --swap-threshold 0 = the earlier immediate rebuild')
     ap.add_argument('--rebuild-updates', type=int, default=20, help='rebuild updates per tick')
     ap.add_argument('--swap-threshold', type=float, default=0.1)
+    ap.add_argument('--reference-points', type=int, default=10,
+                    help='states of the /reference predicted per tick (the realistic default '
+                         'run publishes 20)')
     ap.add_argument('--samples', type=int, nargs='*', default=None,
                     help='checkpoints (samples processed); default 1e3 1e4 1e5 (--quick: 1e3 1e4)')
     ap.add_argument('--paths', nargs='*', choices=('compiled', 'numpy'), default=['compiled'],
@@ -263,6 +269,8 @@ def main() -> None:
                     help='instead of the table: one learner per --max-basis fed N samples '
                          '(e.g. 1000000), per-tick cost printed per decade of samples')
     args = ap.parse_args()
+    global REFERENCE_POINTS
+    REFERENCE_POINTS = args.reference_points
     options = {'replay_size': args.replay_size, 'rebuild_updates_per_tick': args.rebuild_updates,
                'swap_threshold': args.swap_threshold}
     checkpoints = [1_000, 10_000] if args.quick else [1_000, 10_000, 100_000]
@@ -285,8 +293,9 @@ def main() -> None:
           f'OPENBLAS_NUM_THREADS={threads}; times in µs '
           f'(median / p99 over {reps} calls); plain: {options}; default: config')
     print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
-    cols = ('observe', 'predict mean', 'predict m+std', 'pred 10 m+std', 'tick (1 seg)',
-            'obs+pred+tick', 'o+pred10+t')
+    k = REFERENCE_POINTS
+    cols = ('observe', 'predict mean', 'predict m+std', f'pred {k} m+std', 'tick (1 seg)',
+            'obs+pred+tick', f'o+pred{k}+t')
     hdr = (f"{'learner':>7} {'path':>8} {'M':>4} {'samples':>8} {'BVs':>9} | "
            + ' | '.join(f'{c:>13}' for c in cols) + f" | {'tick max':>8} | {'o+p+t max':>9}"
            + f" | {'o+p+t CPU p50/p99/max':>21}")
