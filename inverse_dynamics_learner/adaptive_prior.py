@@ -32,7 +32,8 @@
 
 The rigid-body inverse dynamics is linear in the inertial parameters, τ = Y(q, q̇, q̈)·θ
 (``pinocchio.computeJointTorqueRegressor``: 10 per body, [m, m·c (3), I at the joint frame
-(6)]), and so are motor inertia and the prior's friction law.  Per joint j four more columns:
+(6)]; compiled: the batch kernels of ``rigid_body_kernels``), and so are motor inertia and the
+prior's friction law.  Per joint j four more columns:
 armature q̈_j (kg·m²), viscous q̇_j (N·m·s/rad), and the odd and even parts of the tanh-smoothed
 asymmetric Coulomb law, tanh(q̇_j/v) and |tanh(q̇_j/v)| (N·m; the form of
 ``sim_node.friction.FrictionModel`` and of the URDF prior's friction).  With 6 bodies p = 84.
@@ -43,11 +44,13 @@ std ρ plus an absolute floor per parameter kind, see ``STD_FLOORS``); joint-j l
 τ_j = Y_j·θ + ε, ε ~ N(0, σ_j²).  The update works in normalised coordinates φ = S⁻¹(θ − θ0) in
 square-root information form: an upper-triangular R and z with RᵀR = Λ = I + Σ A_kᵀA_k and
 Rᵀz = Σ A_kᵀb_k, A_k = W½·Y(x_k)·S, b_k = W½(τ_k − Y(x_k)θ0).  New rows are stacked under
-[R | z] and re-triangularised by a Householder QR (never forming the Gram matrix, whose
-rounding swamps I once the data weight is large: an information-form Cholesky failed at
-σ = 1e-7 N·m in the tests); rows are folded in batches of at least p rows, so the cost per
-sample is small.  |R_ii| ≥ 1 never decreases, so Λ and the posterior covariance S·Λ⁻¹·S stay
-symmetric positive definite; the estimate is θ̂ = θ0 + S·R⁻¹z (one triangular solve).
+[R | z] and re-triangularised (never forming the Gram matrix, whose rounding swamps I once
+the data weight is large: an information-form Cholesky failed at σ = 1e-7 N·m in the tests).
+Compiled (default): each sample's rows are folded at once by Givens rotations in numba (O(p²)
+per row, a flat cost per sample); reference (``compiled=False``): rows are batched and folded
+by scipy's Householder QR every ≥ p rows.  |R_ii| ≥ 1 never decreases, so Λ and the posterior
+covariance S·Λ⁻¹·S stay symmetric positive definite; the estimate is θ̂ = θ0 + S·R⁻¹z (one
+triangular solve).
 
 * ``mode="full"``: θ0 is the a-priori model (inertias, armature, friction); at zero data the
   prior equals that ``RigidBodyPrior`` (to rounding).
