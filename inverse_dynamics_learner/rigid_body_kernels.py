@@ -80,7 +80,13 @@ def chain_of(model: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         if name in _AXES:
             axes[i - 1] = _AXES[name]
         elif name == 'JointModelRevoluteUnaligned':
-            axes[i - 1] = np.asarray(model.joints[i].extract().axis, float)
+            try:
+                axis = np.asarray(model.joints[i].extract().axis, float).reshape(3)
+            except (AttributeError, TypeError, ValueError):
+                return None
+            if not abs(float(np.linalg.norm(axis)) - 1.0) < 1e-12:
+                return None
+            axes[i - 1] = axis
         else:
             return None
         parents[i - 1] = model.parents[i] - 1

@@ -194,3 +194,37 @@ def test_compiled_prior_equals_the_pinocchio_path(mode):
     np.testing.assert_allclose(fast(X[0]), want[:1], rtol=0, atol=1e-11 * np.abs(want).max())
     fast.compiled = False
     np.testing.assert_array_equal(fast(X), want)
+
+
+@pytest.mark.skipif(not sogp_kernels.AVAILABLE, reason='numba not importable')
+def test_compiled_dynamics_with_an_unaligned_axis_and_random_placements():
+    """rigid_body_kernels = pinocchio.rnea and its regressor on an arbitrary 3-joint chain."""
+    from inverse_dynamics_learner import rigid_body_kernels as rk
+
+    pin.seed(3)
+    model = pin.Model()
+    parent = 0
+    for k, joint in enumerate((pin.JointModelRevoluteUnaligned(np.array([1.0, 2.0, 2.0]) / 3),
+                               pin.JointModelRY(), pin.JointModelRX())):
+        parent = model.addJoint(parent, joint, pin.SE3.Random(), f'j{k}')
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+    data = model.createData()
+    chain = rk.chain_of(model)
+    assert chain is not None
+    n, p = 3, 10 * 3 + 4 * 3
+    theta = np.concatenate([model.inertias[i].toDynamicParameters() for i in range(1, 4)]
+                           + [np.zeros(4 * n)])
+    X = np.random.default_rng(5).normal(size=(7, 3 * n))
+    out = np.empty((7, n))
+    rk.torques(*chain, theta, 0.05, X, out)
+    want = np.array([pin.rnea(model, data, x[:n], x[n:2 * n], x[2 * n:]) for x in X])
+    np.testing.assert_allclose(out, want, rtol=0, atol=1e-12 * np.abs(want).max())
+    Y = np.zeros((7, n, p))
+    rk.regressor(*chain, 0.05, X, Y)
+    Yp = np.array([pin.computeJointTorqueRegressor(model, data, x[:n], x[n:2 * n], x[2 * n:])
+                   for x in X])
+    np.testing.assert_allclose(Y[:, :, :30], Yp, rtol=0, atol=1e-12 * np.abs(Yp).max())
+    np.testing.assert_array_equal(Y[:, :, 30 + n:30 + 2 * n], X[:, None, n:2 * n] * np.eye(n))
+    prismatic = pin.Model()
+    prismatic.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), 'slide')
+    assert rk.chain_of(prismatic) is None  # not supported: the Pinocchio path serves
