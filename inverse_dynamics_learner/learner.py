@@ -170,7 +170,9 @@ class SogpLearner:
         installed once it exceeds the threshold).
     compiled:
         SOGP updates and single-state predictions in numba kernels (True), the numpy reference
-        (False) or numba when importable (None, default); see ``SparseOnlineGPBank``.
+        (False) or numba when importable (None, default); see ``SparseOnlineGPBank``.  With
+        False a prior that has a ``compiled`` switch (``RigidBodyPrior``,
+        ``AdaptiveRigidBodyPrior``) is set to its reference path too.
     blas_threads:
         limit the process's BLAS/OpenMP thread pools to this many threads at construction
         (default 1; 0 or None = leave them; ``threads.limit_blas_threads``).
