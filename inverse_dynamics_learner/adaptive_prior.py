@@ -274,8 +274,7 @@ class AdaptiveRigidBodyPrior:
         N = A.shape[0]
         Y = np.zeros((N, n, self.n_params))
         if self._chain is not None and self._compiled:
-            self._rbk.regressor(*self._chain, self.velocity_scale,
-                                         np.ascontiguousarray(A), Y)
+            self._rbk.regressor(*self._chain, self.velocity_scale, np.ascontiguousarray(A), Y)
             return Y
         qd = A[:, n:2 * n]
         s = np.tanh(qd / self.velocity_scale) if self.velocity_scale > 0 else np.sign(qd)
@@ -357,10 +356,10 @@ class AdaptiveRigidBodyPrior:
     def _learn(self, A: np.ndarray, T: np.ndarray, Y: np.ndarray) -> int:
         """``update`` of checked rows A (N, 3n), T (N, n) with their regressor Y (N, n, p)."""
         if self._compiled:  # fold at once, row by row: O(p²) per row, no batch spike
-            return int(self._fold_kernel(self.sqrt_info, Y, np.ascontiguousarray(T),
-                                      np.ascontiguousarray(A), self.theta0, self.theta_std,
-                                      self._inv_noise, self.stiction_velocity, self.n_rows,
-                                      self.n_rejected, self._row))
+            return int(self._fold_kernel(
+                self.sqrt_info, Y, np.ascontiguousarray(T), np.ascontiguousarray(A), self.theta0,
+                self.theta_std, self._inv_noise, self.stiction_velocity, self.n_rows,
+                self.n_rejected, self._row))
         n = self.n_joints
         keep = np.abs(A[:, n:2 * n]) >= self.stiction_velocity  # (N, n)
         w = keep / self.noise_std  # W½ per row, 0 for rejected rows
