@@ -32,7 +32,8 @@
 
 The rigid-body inverse dynamics is linear in the inertial parameters, τ = Y(q, q̇, q̈)·θ
 (``pinocchio.computeJointTorqueRegressor``: 10 per body, [m, m·c (3), I at the joint frame
-(6)]), and so are motor inertia and the prior's friction law.  Per joint j four more columns:
+(6)]; compiled: the batch kernels of ``rigid_body_kernels``), and so are motor inertia and the
+prior's friction law.  Per joint j four more columns:
 armature q̈_j (kg·m²), viscous q̇_j (N·m·s/rad), and the odd and even parts of the tanh-smoothed
 asymmetric Coulomb law, tanh(q̇_j/v) and |tanh(q̇_j/v)| (N·m; the form of
 ``sim_node.friction.FrictionModel`` and of the URDF prior's friction).  With 6 bodies p = 84.
@@ -43,11 +44,13 @@ std ρ plus an absolute floor per parameter kind, see ``STD_FLOORS``); joint-j l
 τ_j = Y_j·θ + ε, ε ~ N(0, σ_j²).  The update works in normalised coordinates φ = S⁻¹(θ − θ0) in
 square-root information form: an upper-triangular R and z with RᵀR = Λ = I + Σ A_kᵀA_k and
 Rᵀz = Σ A_kᵀb_k, A_k = W½·Y(x_k)·S, b_k = W½(τ_k − Y(x_k)θ0).  New rows are stacked under
-[R | z] and re-triangularised by a Householder QR (never forming the Gram matrix, whose
-rounding swamps I once the data weight is large: an information-form Cholesky failed at
-σ = 1e-7 N·m in the tests); rows are folded in batches of at least p rows, so the cost per
-sample is small.  |R_ii| ≥ 1 never decreases, so Λ and the posterior covariance S·Λ⁻¹·S stay
-symmetric positive definite; the estimate is θ̂ = θ0 + S·R⁻¹z (one triangular solve).
+[R | z] and re-triangularised (never forming the Gram matrix, whose rounding swamps I once
+the data weight is large: an information-form Cholesky failed at σ = 1e-7 N·m in the tests).
+Compiled (default): each sample's rows are folded at once by Givens rotations in numba (O(p²)
+per row, a flat cost per sample); reference (``compiled=False``): rows are batched and folded
+by scipy's Householder QR every ≥ p rows.  |R_ii| ≥ 1 never decreases, so Λ and the posterior
+covariance S·Λ⁻¹·S stay symmetric positive definite; the estimate is θ̂ = θ0 + S·R⁻¹z (one
+triangular solve).
 
 * ``mode="full"``: θ0 is the a-priori model (inertias, armature, friction); at zero data the
   prior equals that ``RigidBodyPrior`` (to rounding).
@@ -120,6 +123,11 @@ class AdaptiveRigidBodyPrior:
         label noise std σ_j per joint, N·m, scalar or (n,), > 0.
     stiction_velocity:
         rows of joint j with |q̇_j| < this (rad/s) are not learned; >= 0.
+    compiled:
+        fold each sample's rows into [R | z] at once with the numba Givens kernel (True), or
+        batch them and re-triangularise with scipy's Householder QR every ≥ p rows (False, the
+        reference); None (default) = numba when importable.  Both give the same posterior to
+        rounding (test_adaptive_prior.py).  Settable later (``prior.compiled = False``).
 
     Use ``from_prior`` to build one from a ``RigidBodyPrior``.
 
@@ -129,7 +137,7 @@ class AdaptiveRigidBodyPrior:
 
     def __init__(self, model: Any, theta0: Any, theta_std: Any, mode: str = 'full',
                  velocity_scale: float = 0.05, noise_std: Any = 10.0,
-                 stiction_velocity: float = 0.02) -> None:
+                 stiction_velocity: float = 0.02, compiled: bool | None = None) -> None:
         import pinocchio as pin
 
         if not isinstance(model, pin.Model) or model.nq != model.nv or model.nv < 1:
@@ -174,6 +182,37 @@ class AdaptiveRigidBodyPrior:
         self._pending_rows = 0
         self.n_rows = np.zeros(n, np.int64)  # rows learned per joint
         self.n_rejected = np.zeros(n, np.int64)  # rows rejected as at rest
+        self._compiled = False
+        self._chain: tuple[np.ndarray, ...] | None = None  # the compiled dynamics' model arrays
+        self.compiled = compiled
+        self._nb10 = p - 4 * n
+        self._diag = np.arange(n) * (p + 1) + self._nb10  # flat (n·p) index of column nb10 + j
+        self._row = np.zeros(p + 1)  # work row of the compiled fold
+        self._inv_noise = 1.0 / self.noise_std
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the rows are folded by the numba Givens kernel (see the class docstring)."""
+        return self._compiled
+
+    @compiled.setter
+    def compiled(self, value: bool | None) -> None:
+        from . import sogp_kernels
+
+        if value is not None and not isinstance(value, bool | np.bool_):
+            raise ValueError(f'compiled must be True, False or None, got {value!r}')
+        if value and not sogp_kernels.AVAILABLE:
+            raise ValueError('compiled=True needs numba, which is not importable here')
+        self._fold()  # pending rows of the reference path go in first
+        self._compiled = bool(sogp_kernels.AVAILABLE if value is None else value)
+        if self._compiled:
+            from . import rigid_body_kernels
+
+            sogp_kernels.warm_up()
+            rigid_body_kernels.warm_up()
+            self._rbk, self._fold_kernel = rigid_body_kernels, sogp_kernels.fold_regressor
+            if self._chain is None:  # None again for joints the kernels do not support
+                self._chain = rigid_body_kernels.chain_of(self.model)
 
     @classmethod
     def from_prior(cls, prior: RigidBodyPrior, relative_std: float = 0.2,
@@ -234,6 +273,9 @@ class AdaptiveRigidBodyPrior:
         nb10 = self.n_params - 4 * n
         N = A.shape[0]
         Y = np.zeros((N, n, self.n_params))
+        if self._chain is not None and self._compiled:
+            self._rbk.regressor(*self._chain, self.velocity_scale, np.ascontiguousarray(A), Y)
+            return Y
         qd = A[:, n:2 * n]
         s = np.tanh(qd / self.velocity_scale) if self.velocity_scale > 0 else np.sign(qd)
         pin, model, data = self._pin, self.model, self.data
@@ -241,7 +283,7 @@ class AdaptiveRigidBodyPrior:
             Y[i, :, :nb10] = pin.computeJointTorqueRegressor(model, data, A[i, :n], A[i, n:2 * n],
                                                              A[i, 2 * n:])
         flat = Y.reshape(N, -1)  # column nb10 + k·n + j of row j is flat index j·(p + 1) + ...
-        diag = np.arange(n) * (self.n_params + 1) + nb10
+        diag = self._diag
         flat[:, diag] = A[:, 2 * n:]
         flat[:, diag + n] = qd
         flat[:, diag + 2 * n] = s
@@ -249,9 +291,22 @@ class AdaptiveRigidBodyPrior:
         return Y
 
     def torques(self, X: Any, theta: Any = None) -> np.ndarray:
-        """Torques (N, n) N·m of X (N, 3n) with parameters ``theta`` (p,) (None = serving)."""
+        """
+        Torques (N, n) N·m of X (N, 3n) with parameters ``theta`` (p,) (None = serving).
+
+        Compiled: the Newton-Euler kernel of ``rigid_body_kernels`` (Y·θ without forming Y, any
+        θ); reference: ``regressor(X) @ theta`` with Pinocchio's regressor.
+        """
         th = self.theta if theta is None else np.asarray(theta, dtype=float)
-        return self._regressor(_check_inputs(X, self.n_joints)) @ th
+        A = _check_inputs(X, self.n_joints)
+        if th.shape != (self.n_params,):
+            raise ValueError(f'theta must have shape ({self.n_params},), got {th.shape}')
+        if self._chain is not None and self._compiled:
+            out = np.empty((A.shape[0], self.n_joints))
+            self._rbk.torques(*self._chain, np.ascontiguousarray(th), self.velocity_scale,
+                              np.ascontiguousarray(A), out)
+            return out
+        return self._regressor(A) @ th
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Torques (N, n) N·m for rows x = [q, qd, qdd] of X (N, 3n), serving parameters."""
@@ -277,21 +332,50 @@ class AdaptiveRigidBodyPrior:
             raise ValueError(f'tau must have shape ({A.shape[0]}, {n}) N·m, got {np.shape(tau)}')
         if not np.all(np.isfinite(T)):
             raise ValueError('tau must be finite (no NaN/Inf)')
-        keep = np.abs(A[:, n:2 * n]) >= self.stiction_velocity  # (N, n)
+        return self._learn(A, T, self._regressor(A))
+
+    def evaluate_and_update(self, X: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """
+        Return the serving torques (N, n) N·m of X (N, 3n), then ``update(X, tau)``.
+
+        One regressor for both (the learner's ``observe``; X and tau must be finite, the
+        caller checks that, the shapes are checked here).  The torques are those of the
+        serving θ before the update (``update`` does not change them), Y·θ exactly as
+        ``regressor(X) @ theta``.
+        """
+        A = np.asarray(X, dtype=float)
+        T = np.asarray(tau, dtype=float)
+        n = self.n_joints
+        if A.ndim != 2 or A.shape[1] != 3 * n or T.shape != (A.shape[0], n):
+            raise ValueError(f'X must be (N, {3 * self.n_joints}) and tau (N, {self.n_joints})')
         Y = self._regressor(A)
+        out = Y @ self.theta
+        self._learn(A, T, Y)
+        return out
+
+    def _learn(self, A: np.ndarray, T: np.ndarray, Y: np.ndarray) -> int:
+        """``update`` of checked rows A (N, 3n), T (N, n) with their regressor Y (N, n, p)."""
+        if self._compiled:  # fold at once, row by row: O(p²) per row, no batch spike
+            return int(self._fold_kernel(
+                self.sqrt_info, Y, np.ascontiguousarray(T), np.ascontiguousarray(A), self.theta0,
+                self.theta_std, self._inv_noise, self.stiction_velocity, self.n_rows,
+                self.n_rejected, self._row))
+        n = self.n_joints
+        keep = np.abs(A[:, n:2 * n]) >= self.stiction_velocity  # (N, n)
         w = keep / self.noise_std  # W½ per row, 0 for rejected rows
+        n_keep = int(keep.sum())
+        self.n_rows += keep.sum(axis=0)
+        self.n_rejected += A.shape[0] - keep.sum(axis=0)
         Aw = (Y * self.theta_std) * w[:, :, None]  # (N, n, p)
         b = (T - Y @ self.theta0) * w
         rows = keep.reshape(-1)
-        if rows.any():
+        if n_keep:
             self._pending.append(np.hstack([Aw.reshape(-1, self.n_params)[rows],
                                             b.reshape(-1)[rows, None]]))
-            self._pending_rows += int(rows.sum())
-        self.n_rows += keep.sum(axis=0)
-        self.n_rejected += (~keep).sum(axis=0)
+            self._pending_rows += n_keep
         if self._pending_rows >= self.n_params:
             self._fold()
-        return int(keep.sum())
+        return n_keep
 
     def _fold(self) -> None:
         """Fold the pending rows into [R | z] (Householder QR of the stacked rows)."""

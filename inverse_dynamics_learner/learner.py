@@ -98,6 +98,7 @@ class _Build:
         self.prefix_pos = 0
         self.next_id = next_id
         self.theta: np.ndarray | None = None  # adaptive prior's parameters for a refresh
+        self.joint_index = np.array(joints, np.int64)  # joints as an index array
 
 
 PriorFn = Callable[[np.ndarray], np.ndarray]
@@ -169,7 +170,9 @@ class SogpLearner:
         installed once it exceeds the threshold).
     compiled:
         SOGP updates and single-state predictions in numba kernels (True), the numpy reference
-        (False) or numba when importable (None, default); see ``SparseOnlineGPBank``.
+        (False) or numba when importable (None, default); see ``SparseOnlineGPBank``.  With
+        False a prior that has a ``compiled`` switch (``RigidBodyPrior``,
+        ``AdaptiveRigidBodyPrior``) is set to its reference path too.
     blas_threads:
         limit the process's BLAS/OpenMP thread pools to this many threads at construction
         (default 1; 0 or None = leave them; ``threads.limit_blas_threads``).
@@ -326,6 +329,10 @@ class SogpLearner:
         self.gp.on_failure = self._on_gp_failure
         # adaptive prior: raw samples in the replay buffer, refresh bookkeeping
         self.adaptive_prior = bool(getattr(prior, 'adaptive', False))
+        self._evaluate_and_update = getattr(prior, 'evaluate_and_update', None) if (
+            self.adaptive_prior) else None
+        if hasattr(prior, 'compiled') and not self.gp.compiled:  # a full numpy reference:
+            prior.compiled = False  # the rigid-body priors' Pinocchio path (and scipy fold)
         self.prior_refresh_samples = int(prior_refresh_samples)
         self._rb_x = np.zeros((self.replay_size if self.adaptive_prior else 0, d))
         self._rb_t = np.zeros((self._rb_x.shape[0], n))
@@ -363,17 +370,22 @@ class SogpLearner:
 
     def gp_inputs(self, X: np.ndarray, scaling: InputScaling | None = None) -> np.ndarray:
         """GP inputs (N, n_gp_inputs) of X (N, 3n): scaled x, then tanh(qd/v) if enabled."""
-        Z = (self.scaling if scaling is None else scaling).transform(X)
+        sc = self.scaling if scaling is None else scaling
         if self.friction_features <= 0:
-            return Z
-        n = self.n_joints
-        F = X[:, n:2 * n] * (1.0 / self.friction_features)
-        return np.concatenate((Z, np.tanh(F, out=F)), axis=1)  # = np.hstack, cheaper
+            return sc.transform(X)
+        n, d = self.n_joints, self.n_inputs
+        Z = np.empty((X.shape[0], d + n))  # = hstack(transform(X), tanh(qd/v)), in place
+        sc.transform_into(X, Z[:, :d])
+        F = Z[:, d:]
+        np.multiply(X[:, n:2 * n], 1.0 / self.friction_features, out=F)
+        np.tanh(F, out=F)
+        return Z
 
     def _guard_weight(self, var: np.ndarray) -> np.ndarray:
         """Return the std-guard weights (N, n) in [0, 1] of latent variances var (N, n) (N·m)²."""
-        amp = np.exp([k.log_params[0] for k in self.gp.kernels])
-        return np.clip(1.0 - var / amp, 0.0, 1.0) ** self.std_guard
+        w = 1.0 - var / self.gp.amplitudes  # amplitudes θ1 = exp(log θ1) of the kernels
+        np.clip(w, 0.0, 1.0, out=w)
+        return w if self.std_guard == 1.0 else w ** self.std_guard
 
     def _prior(self, X: np.ndarray) -> np.ndarray:
         m = np.asarray(self.prior(X), dtype=float)
@@ -430,11 +442,15 @@ class SogpLearner:
             raise ValueError(f'tau must have shape ({self.n_joints},), got {t.shape}')
         if not np.all(np.isfinite(t)):
             raise ValueError('tau must be finite (no NaN/Inf)')
-        r = t - self._prior(X)[0]
         n = self.n_joints
+        if self._evaluate_and_update is not None:  # adaptive prior: one regressor for both
+            r = t - self._evaluate_and_update(X, t[None, :])[0]
+        else:
+            r = t - self._prior(X)[0]
+            if self.adaptive_prior:
+                self.prior.update(X, t[None, :])
         learn = self.learned_joints(X[0, n:2 * n], X[0, 2 * n:])
         if self.adaptive_prior:
-            self.prior.update(X, t[None, :])
             if self.replay_size:
                 i = self.gp.n_observed % self.replay_size
                 self._rb_x[i], self._rb_t[i] = X[0], t
@@ -529,10 +545,12 @@ class SogpLearner:
         ``theta`` None: the serving prior (rows older than the last prior swap are recomputed
         from the raw samples); else the adaptive prior with parameters ``theta`` (all rows).
         """
+        if theta is not None:  # every row against the build's prior (same values as below)
+            return self._rb_t[rows] - self.prior.torques(self._rb_x[rows], theta)
         R = self._rb_r[rows]
         if not self.adaptive_prior:
             return R
-        stale = np.ones(len(rows), bool) if theta is not None else ids < self._prior_fresh_id
+        stale = ids < self._prior_fresh_id
         if stale.any():
             rs = rows[stale]
             R = R.copy()
@@ -542,7 +560,7 @@ class SogpLearner:
     def _prior_delta(self, Z: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """Return the serving prior minus the one with ``theta`` at GP inputs Z (k, d), N·m."""
         X = self.scaling.inverse(Z[:, :self.n_inputs])
-        return self.prior.regressor(X) @ (self.prior.theta - theta)  # one regressor per row
+        return self.prior.torques(X) - self.prior.torques(X, theta)  # RNEA, = Y·(θs − θ)
 
     def _swap_prior(self, theta: np.ndarray) -> None:
         """Serve the adaptive prior with ``theta``; the window's residuals follow it."""
@@ -618,8 +636,8 @@ class SogpLearner:
             ids = np.arange(b.next_id, b.next_id + count, dtype=np.int64)
             rows = ids % self.replay_size
             R = self._replay_residuals(rows, ids, b.theta)
-            if self._rb_m[rows][:, b.joints].all():  # every label of those joints is learned
-                b.shadow.update_batch(self._rb_z[rows], R, ids, outputs=b.joints)
+            if self._rb_m[rows[:, None], b.joint_index].all():  # all labels of those joints
+                b.shadow.update_batch(self._rb_z[rows], R, ids, outputs=b.joint_index)
             else:  # some joints were stuck: per sample, only the labels that are learned
                 for k, (i, sample_id) in enumerate(zip(rows, ids, strict=True)):
                     for j in b.joints:
