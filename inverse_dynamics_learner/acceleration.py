@@ -164,6 +164,57 @@ class _StateRing:
         self._head = (i + 1) % self._ring_size
         self._count = min(self._count + 1, self._ring_size)
 
+    def push_many(self, stamps_ns: np.ndarray, q: np.ndarray, qd: np.ndarray,
+                  effort: np.ndarray) -> None:
+        """
+        Buffer k joint states at once: the same result as k calls of :meth:`push`.
+
+        Parameters
+        ----------
+        stamps_ns
+            Measurement stamps (k,) int64 ns, strictly increasing and after the previous one.
+        q, qd, effort
+            Joint positions rad, velocities rad/s, efforts N·m, each (k, n) float64.
+
+        Raises
+        ------
+        ValueError
+            on any bad state (stamps not increasing, wrong shapes, non-finite values); the
+            buffer is unchanged then (the caller may push the states one by one to find it).
+
+        """
+        k = len(stamps_ns)
+        n = self._q.shape[1]
+        if not k:
+            return
+        for name, arr in (('q', q), ('qd', qd), ('effort', effort)):
+            if getattr(arr, 'shape', None) != (k, n):
+                raise ValueError(f'{name} must have shape ({k}, {n}), '
+                                 f'got {getattr(arr, "shape", None)}')
+        stamps = stamps_ns.tolist() if isinstance(stamps_ns, np.ndarray) else list(stamps_ns)
+        if (self._count and stamps[0] <= self._last_stamp) or any(
+                a >= b for a, b in zip(stamps, stamps[1:], strict=False)):
+            raise ValueError('stamps_ns must increase strictly (also after the buffered ones)')
+        if not (math.isfinite(float(q.sum())) and math.isfinite(float(qd.sum()))
+                and math.isfinite(float(effort.sum()))):
+            if not (np.isfinite(q).all() and np.isfinite(qd).all()
+                    and np.isfinite(effort).all()):
+                raise ValueError('q, qd and effort must be finite')
+        size = self._ring_size
+        if k > size:  # only the newest states fit
+            stamps, q, qd, effort = stamps[-size:], q[-size:], qd[-size:], effort[-size:]
+            k = size
+        i = self._head
+        first = min(k, size - i)  # states written before the ring wraps
+        for dst, src in ((self._q, q), (self._qd, qd), (self._effort, effort)):
+            dst[i:i + first] = src[:first]
+            dst[:k - first] = src[first:]
+        self._stamps[i:i + first] = stamps[:first]
+        self._stamps[:k - first] = stamps[first:]
+        self._last_stamp = int(stamps[-1])
+        self._head = (i + k) % size
+        self._count = min(self._count + k, size)
+
 
 class AccelerationEstimator(_StateRing):
     """
@@ -320,11 +371,21 @@ class SampleEstimator(_StateRing):
 
     def _window_indices(self) -> np.ndarray:
         """Ring indices of the messages of the newest window, oldest first."""
-        c = self._count
-        idx = (self._head - c + np.arange(c)) % self.capacity
-        st = self._stamps[idx]
-        first = np.searchsorted(st, self._last_stamp - self._window_ns, side='left')
-        return idx[first:]
+        # The buffered states, oldest first, are the ring slice [start, capacity) (when wrapped)
+        # followed by [0, head); the window is a suffix of them (stamps increase), so only the
+        # slice holding its first state is searched: the same indices as a search of all.
+        c, head, cap = self._count, self._head, self.capacity
+        stamps = self._stamps
+        lo = self._last_stamp - self._window_ns
+        start = head - c
+        if start >= 0:  # not wrapped: one slice
+            first = int(np.searchsorted(stamps[start:head], lo, side='left'))
+            return np.arange(start + first, head)
+        if head and stamps[0] < lo:  # the window starts in the newer slice
+            return np.arange(int(np.searchsorted(stamps[:head], lo, side='left')), head)
+        start += cap
+        first = start + int(np.searchsorted(stamps[start:cap], lo, side='left'))
+        return np.concatenate((np.arange(first, cap), np.arange(0, head)))
 
     def estimate(self) -> TrainingSample | None:
         """

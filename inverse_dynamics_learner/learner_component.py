@@ -131,17 +131,21 @@ class LearnerComponent:
         h = acceleration_half_window
         if isinstance(h, bool) or int(h) != h or h < 0:
             raise ValueError(f'acceleration_half_window must be an integer >= 0, got {h!r}')
-        self.estimator: SampleEstimator | AccelerationEstimator
+        self._estimator: SampleEstimator | AccelerationEstimator
         if h > 0:
             LOGGER.warning('acceleration_half_window=%d selects the deprecated message-count '
                            'estimator; set it to 0 to use sample_window=%g s', h, sample_window)
-            self.estimator = AccelerationEstimator(self.n_joints, int(h))
+            self._estimator = AccelerationEstimator(self.n_joints, int(h))
         else:
-            self.estimator = SampleEstimator(self.n_joints, sample_window, source=sample_source,
-                                             min_messages=sample_min_messages)
+            self._estimator = SampleEstimator(self.n_joints, sample_window, source=sample_source,
+                                              min_messages=sample_min_messages)
         self.learning_enabled = bool(learning_enabled)
         self.report_timing = bool(report_timing)
-        self.rejected: Counter[str] = Counter()
+        self._rejected: Counter[str] = Counter()
+        # /joint_states messages received but not yet decoded: decoded as one batch at the
+        # next tick (or whenever the estimator or the counters are looked at)
+        self._js_queue: list[Any] = []
+        self._names_list = list(self.joint_names)
         self.samples_learned = 0
         self.ticks = 0
         self.feedforward_published = 0
@@ -156,17 +160,85 @@ class LearnerComponent:
         self._max_tick_us = 0.0
 
     # ------------------------------------------------------------------ inputs
+    @property
+    def estimator(self) -> SampleEstimator | AccelerationEstimator:
+        """The sample estimator, holding every joint state received so far."""
+        self._drain_joint_states()
+        return self._estimator
+
+    @property
+    def rejected(self) -> Counter[str]:
+        """Rejected messages so far per ``topic:reason`` (also those queued until now)."""
+        self._drain_joint_states()
+        return self._rejected
+
     def receive(self, topic: str, msg: Any) -> None:
-        """Dispatch one message of a subscribed topic (the runner's and the node's entry)."""
+        """
+        Take one message of a subscribed topic (the runner's and the node's entry).
+
+        A ``/joint_states`` message is queued and decoded with the others at the next tick
+        (:meth:`update`), or earlier when the estimator or the counters are read: the same
+        checks, counts and estimator contents as :meth:`on_joint_state` per message.
+        """
         if topic == JOINT_STATES:
-            self.on_joint_state(msg)
+            self._js_queue.append(msg)
         elif topic == REFERENCE:
             self.on_reference(msg)
         else:
             raise ValueError(f'topic must be one of {sorted(self.inputs)}, got {topic!r}')
 
+    def _drain_joint_states(self) -> None:
+        """Decode and buffer the queued /joint_states messages (one batch when well formed)."""
+        queue = self._js_queue
+        if not queue:
+            return
+        self._js_queue = []
+        if not self._push_batch(queue):
+            for msg in queue:  # the exact per-message path: checks, reasons, counts
+                self._on_joint_state(msg)
+
+    def _push_batch(self, msgs: list[Any]) -> bool:
+        """
+        Buffer well-formed joint states in one vectorised step; False (nothing done) otherwise.
+
+        Well formed: JointState objects whose names are the expected ones in the expected
+        order, float64 (n,) position, velocity and effort, finite, valid stamps increasing
+        strictly from the last one.  Anything else goes through the per-message path.
+        """
+        names, n = self._names_list, self.n_joints
+        try:
+            stamps = []
+            for m in msgs:
+                if getattr(m, '__msgtype__', None) != rm.JOINT_STATE or m.name != names:
+                    return False
+                st = m.header.stamp
+                nsec = st.nanosec
+                if not 0 <= nsec < 1_000_000_000:
+                    return False
+                stamps.append(st.sec * 1_000_000_000 + nsec)
+            last = self._last_js_stamp
+            if (last is not None and stamps[0] <= last) or any(
+                    a >= b for a, b in zip(stamps, stamps[1:], strict=False)):
+                return False
+            blocks = []
+            for field in ('position', 'velocity', 'effort'):
+                arrays = [getattr(m, field) for m in msgs]
+                if not all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n,)
+                           for a in arrays):
+                    return False
+                blocks.append(np.stack(arrays))
+            self._estimator.push_many(np.array(stamps, dtype=np.int64), *blocks)
+        except (AttributeError, TypeError, ValueError):
+            return False
+        self._last_js_stamp = stamps[-1]
+        return True
+
     def on_joint_state(self, msg: Any) -> bool:
         """Buffer one /joint_states message; returns False (and counts why) if rejected."""
+        self._drain_joint_states()  # keep the order of the messages
+        return self._on_joint_state(msg)
+
+    def _on_joint_state(self, msg: Any) -> bool:
         try:
             stamp, q, qd, effort = rm.parse_joint_state(msg, self.joint_names)
         except rm.MessageError as err:
@@ -176,7 +248,11 @@ class LearnerComponent:
             self._reject(JOINT_STATES, 'stamp_not_increasing',
                          f'stamp {stamp} ns after {self._last_js_stamp} ns')
             return False
-        self.estimator.push(stamp, q, qd, effort)
+        try:
+            self._estimator.push(stamp, q, qd, effort)
+        except ValueError as err:  # parse_joint_state's checks make this unreachable
+            self._reject(JOINT_STATES, 'value', str(err))
+            return False
         self._last_js_stamp = stamp
         return True
 
@@ -198,9 +274,9 @@ class LearnerComponent:
 
     def _reject(self, topic: str, reason: str, detail: str) -> None:
         key = f'{topic}:{reason}'
-        if self.rejected[key] == 0:
+        if self._rejected[key] == 0:
             LOGGER.warning('rejected %s message (%s): %s', topic, reason, detail)
-        self.rejected[key] += 1
+        self._rejected[key] += 1
 
     # ------------------------------------------------------------------ control
     def set_learning(self, enabled: bool) -> None:
@@ -210,7 +286,8 @@ class LearnerComponent:
     def reset(self) -> None:
         """Forget the learned model (via the learner's reset) and the buffered joint states."""
         self.learner.reset()
-        self.estimator.reset()
+        self._drain_joint_states()  # as if received one by one: checked, then forgotten
+        self._estimator.reset()
         self._last_sample_stamp = None
         self.samples_learned = 0
 
@@ -219,7 +296,8 @@ class LearnerComponent:
         """Run one learner tick at time ``now_ns``; returns the (topic, message) pairs to send."""
         started = time.perf_counter()
         out: list[tuple[str, Any]] = []
-        sample = self.estimator.estimate()
+        self._drain_joint_states()
+        sample = self._estimator.estimate()
         if (
             self.learning_enabled
             and sample is not None
@@ -264,10 +342,11 @@ class LearnerComponent:
             values['update_time_max_us'] = float(self._max_tick_us)
         for j, name in enumerate(self.joint_names):
             values[f'predictive_std/{name}'] = float(self._last_std[j])
-        for key, count in sorted(getattr(self.estimator, 'skipped', {}).items()):
+        self._drain_joint_states()
+        for key, count in sorted(getattr(self._estimator, 'skipped', {}).items()):
             values[f'samples_skipped/{key}'] = int(count)
-        values['rejected_total'] = int(sum(self.rejected.values()))
-        for key, count in sorted(self.rejected.items()):
+        values['rejected_total'] = int(sum(self._rejected.values()))
+        for key, count in sorted(self._rejected.items()):
             values[f'rejected/{key}'] = int(count)
         return values
 

@@ -1,0 +1,205 @@
+# Copyright 2026 Inverse dynamics learner maintainers
+#
+# Redistribution and use in source and binary forms, with or without
+# modification, are permitted provided that the following conditions are met:
+#
+#    * Redistributions of source code must retain the above copyright
+#      notice, this list of conditions and the following disclaimer.
+#
+#    * Redistributions in binary form must reproduce the above copyright
+#      notice, this list of conditions and the following disclaimer in the
+#      documentation and/or other materials provided with the distribution.
+#
+#    * Neither the name of the Inverse dynamics learner maintainers nor the names of its
+#      contributors may be used to endorse or promote products derived from
+#      this software without specific prior written permission.
+#
+# THIS SOFTWARE IS PROVIDED BY THE COPYRIGHT HOLDERS AND CONTRIBUTORS "AS IS"
+# AND ANY EXPRESS OR IMPLIED WARRANTIES, INCLUDING, BUT NOT LIMITED TO, THE
+# IMPLIED WARRANTIES OF MERCHANTABILITY AND FITNESS FOR A PARTICULAR PURPOSE
+# ARE DISCLAIMED. IN NO EVENT SHALL THE COPYRIGHT HOLDER OR CONTRIBUTORS BE
+# LIABLE FOR ANY DIRECT, INDIRECT, INCIDENTAL, SPECIAL, EXEMPLARY, OR
+# CONSEQUENTIAL DAMAGES (INCLUDING, BUT NOT LIMITED TO, PROCUREMENT OF
+# SUBSTITUTE GOODS OR SERVICES; LOSS OF USE, DATA, OR PROFITS; OR BUSINESS
+# INTERRUPTION) HOWEVER CAUSED AND ON ANY THEORY OF LIABILITY, WHETHER IN
+# CONTRACT, STRICT LIABILITY, OR TORT (INCLUDING NEGLIGENCE OR OTHERWISE)
+# ARISING IN ANY WAY OUT OF THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE
+# POSSIBILITY OF SUCH DAMAGE.
+
+"""
+The closed loop's per-step fast paths against their reference paths.
+
+Each fast path (batched joint-state input of the learner component, the estimator's batch
+push and window search, ...) must give exactly what the one-message-at-a-time reference gives:
+the same bytes, the same counters, the same errors.
+"""
+
+import logging
+
+from inverse_dynamics_learner import ros_messages as rm
+from inverse_dynamics_learner.acceleration import SampleEstimator
+from inverse_dynamics_learner.learner_component import JOINT_STATES, LearnerComponent
+import numpy as np
+import pytest
+
+NAMES = [f'joint_{i + 1}' for i in range(3)]
+
+
+class _Stub:
+    """Learner protocol stub recording the samples it is given."""
+
+    n_joints = 3
+
+    def __init__(self):
+        self.samples = []
+
+    def observe(self, q, qd, qdd, tau):
+        self.samples.append(np.concatenate([q, qd, qdd, tau]))
+
+    def tick(self):
+        pass
+
+    def predict(self, q, qd, qdd):
+        return np.zeros_like(q), np.zeros_like(q)
+
+    def diagnostics(self):
+        return {'learner': 'stub'}
+
+    def reset(self):
+        self.samples.clear()
+
+
+def _states(rng, count, start_ns=0, step_ns=1_000_000):
+    """Random joint states (stamp ns, q, qd, effort) at a jittered 1 kHz rate."""
+    stamps = start_ns + step_ns * np.arange(1, count + 1) + rng.integers(0, 400_000, count)
+    return [(int(s), rng.normal(size=3), rng.normal(size=3), rng.normal(size=3))
+            for s in stamps]
+
+
+@pytest.mark.parametrize('capacity', [16, 50, 1024])
+def test_push_many_equals_push_one_by_one_also_across_the_ring_wrap(capacity):
+    rng = np.random.default_rng(1)
+    one = SampleEstimator(3, window=0.012, min_messages=8, capacity=capacity)
+    many = SampleEstimator(3, window=0.012, min_messages=8, capacity=capacity)
+    states = _states(rng, 300)
+    for k in range(0, len(states), 7):  # batches of 7 (not a divisor of any capacity)
+        batch = states[k:k + 7]
+        for s in batch:
+            one.push(*s)
+        many.push_many(np.array([s[0] for s in batch]), *(np.stack([s[i] for s in batch])
+                                                           for i in (1, 2, 3)))
+        a, b = one.estimate(), many.estimate()
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert a.stamp_ns == b.stamp_ns
+            for x, y in zip((a.q, a.qd, a.qdd, a.tau), (b.q, b.qd, b.qdd, b.tau), strict=True):
+                assert x.tobytes() == y.tobytes()
+    assert one.skipped == many.skipped
+
+
+def test_push_many_rejects_bad_batches_and_leaves_the_buffer_unchanged():
+    rng = np.random.default_rng(2)
+    est = SampleEstimator(3, window=0.012, min_messages=8, capacity=32)
+    for s in _states(rng, 20):
+        est.push(*s)
+    before = est.estimate()
+    good = np.zeros((2, 3))
+    bad = good.copy()
+    bad[1, 2] = np.nan
+    last = int(est._last_stamp)
+    with pytest.raises(ValueError, match='increase'):
+        est.push_many(np.array([last + 10, last + 5]), good, good, good)
+    with pytest.raises(ValueError, match='increase'):
+        est.push_many(np.array([last, last + 5]), good, good, good)
+    with pytest.raises(ValueError, match='finite'):
+        est.push_many(np.array([last + 1, last + 2]), good, bad, good)
+    with pytest.raises(ValueError, match='shape'):
+        est.push_many(np.array([last + 1, last + 2]), good, good, np.zeros((2, 2)))
+    after = est.estimate()
+    assert before.tau.tobytes() == after.tau.tobytes() and before.stamp_ns == after.stamp_ns
+
+
+def _component():
+    return LearnerComponent(_Stub(), NAMES, update_rate_hz=100.0, sample_window=0.012,
+                            sample_min_messages=8, report_timing=False)
+
+
+def _bad_messages(rng, stamp_ns):
+    """Malformed joint states of every kind the parser rejects, all at ``stamp_ns``."""
+    q = rng.normal(size=3)
+    nan = q.copy()
+    nan[0] = np.nan
+    msgs = [rm.joint_state(stamp_ns, NAMES, q, q, q) for _ in range(6)]
+    msgs[0].position = nan                       # nonfinite
+    msgs[1].velocity = q[:2].copy()              # length
+    msgs[2].effort = rm._EMPTY                   # missing (effort is required)
+    msgs[3].name = ['joint_1', 'joint_2', 'x']   # names
+    msgs[4].header.stamp.nanosec = 2_000_000_000  # stamp
+    msgs[5].position = q.astype(np.float32)      # not float64: the general path converts it
+    return msgs
+
+
+def test_batched_input_equals_the_per_message_path_with_bad_and_reordered_messages(caplog):
+    rng = np.random.default_rng(3)
+    fast, ref = _component(), _component()
+    perm = [2, 0, 1]
+    t = 0
+    for tick in range(1, 40):
+        msgs = []
+        while t < tick * 10_000_000:
+            t += 1_000_000 + int(rng.integers(0, 300_000))
+            q, qd, e = rng.normal(size=(3, 3))
+            msgs.append(rm.joint_state(t, NAMES, q, qd, e))
+        if tick % 5 == 0:   # some malformed ones in between
+            msgs[3:3] = _bad_messages(rng, t - 1)
+        if tick % 7 == 0:   # a stamp that goes backwards
+            msgs.insert(2, rm.joint_state(5, NAMES, *rng.normal(size=(3, 3))))
+        if tick % 9 == 0:   # joints in another order (mapped by name)
+            q, qd, e = rng.normal(size=(3, 3))
+            t += 1_000_000
+            msgs.append(rm.joint_state(t, [NAMES[i] for i in perm], q[perm], qd[perm], e[perm]))
+        for m in msgs:
+            fast.receive(JOINT_STATES, m)
+            ref.on_joint_state(m)
+        fast.update(tick * 10_000_000)
+        ref.update(tick * 10_000_000)
+    assert fast.rejected == ref.rejected and sum(ref.rejected.values()) > 10
+    assert {k.split(':')[1] for k in ref.rejected} >= {
+        'nonfinite', 'length', 'missing', 'names', 'stamp', 'stamp_not_increasing'}
+    a, b = np.array(fast.learner.samples), np.array(ref.learner.samples)
+    assert a.shape == b.shape and len(a) > 20 and a.tobytes() == b.tobytes()
+    assert repr(fast.diagnostics()) == repr(ref.diagnostics())  # (NaN std: compare text)
+
+
+def test_queued_joint_states_are_counted_when_read_before_a_tick():
+    rng = np.random.default_rng(4)
+    comp = _component()
+    for m in _bad_messages(rng, 1_000_000)[:2]:
+        comp.receive(JOINT_STATES, m)
+    assert comp.rejected == {'/joint_states:nonfinite': 1, '/joint_states:length': 1}
+    assert comp.diagnostics()['rejected_total'] == 2
+    comp.receive(JOINT_STATES, rm.joint_state(3_000_000, NAMES, *rng.normal(size=(3, 3))))
+    assert comp.estimator._count == 1  # reading the estimator decodes the queue first
+
+
+def test_a_bad_message_is_logged_once_with_its_reason(caplog):
+    comp = _component()
+    rng = np.random.default_rng(5)
+    with caplog.at_level(logging.WARNING):
+        for k in range(3):
+            comp.receive(JOINT_STATES, _bad_messages(rng, (k + 1) * 1_000_000)[0])
+        comp.update(10_000_000)
+    assert comp.rejected['/joint_states:nonfinite'] == 3
+    assert caplog.text.count('rejected /joint_states message (nonfinite)') == 1
+
+
+@pytest.mark.parametrize('capacity', [16, 23, 64])
+def test_window_search_equals_a_search_of_the_whole_ordered_ring(capacity):
+    rng = np.random.default_rng(6)
+    est = SampleEstimator(3, window=0.012, min_messages=8, capacity=capacity)
+    for s in _states(rng, 200):
+        est.push(*s)
+        c = est._count  # the reference: order the whole ring, search it
+        idx = (est._head - c + np.arange(c)) % capacity
+        first = np.searchsorted(est._stamps[idx], est._last_stamp - est._window_ns)
+        assert est._window_indices().tolist() == idx[first:].tolist()
