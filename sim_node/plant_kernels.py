@@ -133,6 +133,58 @@ def stick_slip_advance(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
     return events
 
 
+@_jit
+def actuate(cmd: np.ndarray, lower: np.ndarray, upper: np.ndarray, noise: np.ndarray,
+            use_noise: bool, ripple_sin: np.ndarray, ripple_amp: np.ndarray, use_ripple: bool,
+            tau_command: np.ndarray, tau_applied: np.ndarray) -> None:
+    """
+    Clamp the command and add the actuator's noise and ripple (all (n,) N·m except below).
+
+    ``tau_command`` = min(max(cmd, lower), upper); ``tau_applied`` = tau_command + noise (if
+    ``use_noise``) + ripple_sin·ripple_amp (if ``use_ripple``; ``ripple_sin`` = sin(k·G·q + φ),
+    computed by the caller with numpy's sin, dimensionless).  The same operations in the same
+    order as `PumaSimulator`'s numpy path.
+    """
+    for j in range(cmd.shape[0]):
+        c = cmd[j]
+        lo = lower[j]
+        c = c if c >= lo else lo  # np.maximum (the command is finite)
+        hi = upper[j]
+        c = c if c <= hi else hi  # np.minimum (an inf limit keeps c)
+        tau_command[j] = c
+        a = c + noise[j] if use_noise else c
+        if use_ripple:
+            a = a + ripple_sin[j] * ripple_amp[j]
+        tau_applied[j] = a
+
+
+@_jit
+def sense(q: np.ndarray, qd: np.ndarray, quantise: bool, inv_resolution: np.ndarray,
+          resolution: np.ndarray, drive: bool, q_counted: np.ndarray, v_filtered: np.ndarray,
+          keep: float, gain: float, q_meas: np.ndarray, qd_meas: np.ndarray) -> None:
+    """
+    Sense the true state q (n,) rad, q̇ (n,) rad/s as the drive does, without random noise.
+
+    Encoder reading q_c = floor(q/res)·res (``quantise``; else q), written to ``q_meas`` and
+    ``q_counted`` (updated in place); velocity (``drive``) v ← keep·v + gain·(q_c − q_c,prev)
+    in ``v_filtered`` (in place) with keep = 1 − α and gain = α/dt, else q̇; written to
+    ``qd_meas``.  The same operations in the same order as `PumaSimulator._measure`.
+    """
+    for j in range(q.shape[0]):
+        x = q[j]
+        if quantise:
+            x = math.floor(x * inv_resolution[j]) * resolution[j]
+        if drive:
+            raw = (x - q_counted[j]) * gain
+            v = v_filtered[j] * keep + raw
+            v_filtered[j] = v
+        else:
+            v = qd[j]
+        q_counted[j] = x
+        q_meas[j] = x
+        qd_meas[j] = v
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) both kernels once per process."""
     global _WARM
@@ -145,4 +197,8 @@ def warm_up() -> None:
     coef = np.ones((6, n))
     stick_slip_net_torque(qd, stuck, hold, coef, 50.0, np.ones(n), tf, net)
     stick_slip_advance(q, qd, qdd, 5e-4, stuck, hold, tf, coef, np.ones(n), True, new)
+    z = np.zeros(n)
+    actuate(qd, -np.ones(n), np.ones(n), z, True, z, z, True, np.empty(n), np.empty(n))
+    sense(q, qd, True, np.ones(n), np.ones(n), True, np.zeros(n), np.zeros(n), 0.5, 2.0,
+          np.empty(n), np.empty(n))
     _WARM = True

@@ -318,6 +318,8 @@ class PumaSimulator:
             self._ss_inv_vs = 1.0 / friction.stribeck_velocity
             self._compiled = plant_kernels.AVAILABLE
             plant_kernels.warm_up()
+        else:
+            self._compiled = False
         self._block = 1000  # noise samples drawn per generator call
         self._lower = -lim
         self._tau_f = np.zeros(n)
@@ -325,6 +327,9 @@ class PumaSimulator:
         self._qdd = np.zeros(n)
         self._qd_next = np.zeros(n)
         self._m_diag_arr = np.zeros(n)
+        self._zero_n = np.zeros(n)
+        self._ripple_sin = np.zeros(n)
+        self._keep = 1.0 - self._vel_alpha
         self.reset(np.zeros(n))
 
     # ------------------------------------------------------------------ state
@@ -471,6 +476,8 @@ class PumaSimulator:
             raise ValueError(f'tau must have shape ({self.n},) N·m, got {cmd.shape}')
         if not math.isfinite(sum(cmd.tolist())) and not np.all(np.isfinite(cmd)):
             raise ValueError(f'tau must be finite, got {cmd.tolist()}')
+        if self._compiled:
+            return self._step_compiled(cmd)
         tau_command = np.maximum(cmd, self._lower)
         np.minimum(tau_command, self.effort_limits, out=tau_command)
         q_start, qd_start = self._state.q, self._state.qd
@@ -504,16 +511,7 @@ class PumaSimulator:
         # fail the comparison.
         if not (math.hypot(*qd.tolist()) < self.max_velocity
                 and math.hypot(*q.tolist()) < self.max_position):
-            bad = ~np.isfinite(qd) | ~np.isfinite(q) | (np.abs(qd) >= self.max_velocity) \
-                | (np.abs(q) >= self.max_position)
-            joint = int(np.argmax(bad)) if bad.any() else int(np.argmax(np.abs(qd)))
-            self._diverged = (
-                f'state blew up at t={t:.6f} s (step {self._step}) on joint_{joint + 1}: '
-                f'q={q[joint]!r} rad, qd={qd[joint]!r} rad/s (bounds ||q|| < '
-                f'{self.max_position} rad, ||qd|| < {self.max_velocity} rad/s); '
-                f'last tau={tau_applied.tolist()}'
-            )
-            raise SimulationDivergedError(self._diverged)
+            self._diverge(t, q, qd, tau_applied)
         q_new, qd_new = q.copy(), qd.copy()
         q_new.flags.writeable = False
         qd_new.flags.writeable = False
@@ -529,6 +527,82 @@ class PumaSimulator:
                                tau_applied, q_start, qd_start, tau_command, effort)
         return self._state
 
+    def _diverge(self, t: float, q: np.ndarray, qd: np.ndarray, tau_applied: np.ndarray) -> None:
+        """Record why the state blew up and raise `SimulationDivergedError`."""
+        bad = ~np.isfinite(qd) | ~np.isfinite(q) | (np.abs(qd) >= self.max_velocity) \
+            | (np.abs(q) >= self.max_position)
+        joint = int(np.argmax(bad)) if bad.any() else int(np.argmax(np.abs(qd)))
+        self._diverged = (
+            f'state blew up at t={t:.6f} s (step {self._step}) on joint_{joint + 1}: '
+            f'q={q[joint]!r} rad, qd={qd[joint]!r} rad/s (bounds ||q|| < '
+            f'{self.max_position} rad, ||qd|| < {self.max_velocity} rad/s); '
+            f'last tau={tau_applied.tolist()}'
+        )
+        raise SimulationDivergedError(self._diverged)
+
+    def _step_compiled(self, cmd: np.ndarray) -> SimState:
+        """
+        `step` with stick-slip friction on the compiled kernels (``cmd`` checked, (n,) N·m).
+
+        Clamp + actuator noise + ripple in one kernel, the substeps' kernels around one ABA
+        each, the sensing (encoder counts, drive velocity) in one kernel: the same IEEE
+        operations in the same order as the numpy path of `step` (which runs when
+        ``_compiled`` is False), so the states are bit for bit equal
+        (test_loop_fast_paths.py).
+        """
+        n = self.n
+        q_start, qd_start = self._state.q, self._state.qd
+        tau_command = np.empty(n)
+        tau_applied = np.empty(n)
+        noise = self._zero_n
+        if self._actuator_noise:
+            if self._block_i >= self._act_block.shape[0]:
+                self._act_block = self._act_rng.standard_normal((self._block, n))
+                self._act_block *= self.torque_noise
+                self._block_i = 0
+            noise = self._act_block[self._block_i]
+            self._block_i += 1
+        r = self._ripple_sin
+        if self._ripple:  # numpy's sin, as the numpy path (not the C library's)
+            np.multiply(self._ripple_gain, q_start, out=r)
+            r += self._ripple_phase
+            np.sin(r, out=r)
+        plant_kernels.actuate(cmd, self._lower, self.effort_limits, noise,
+                              self._actuator_noise, r, self.torque_ripple, self._ripple,
+                              tau_command, tau_applied)
+        if not (self._actuator_noise or self._ripple):
+            tau_applied = tau_command  # as the numpy path: one array
+        qdd_true = self._stick_slip_substeps(tau_applied)
+        self._step += 1
+        t = self._step * self.dt
+        q, qd = self._q, self._qd
+        if not (math.hypot(*qd.tolist()) < self.max_velocity
+                and math.hypot(*q.tolist()) < self.max_position):
+            self._diverge(t, q, qd, tau_applied)
+        q_new, qd_new = q.copy(), qd.copy()
+        q_new.flags.writeable = False
+        qd_new.flags.writeable = False
+        qdd_true.flags.writeable = False
+        tau_applied.flags.writeable = False
+        tau_command.flags.writeable = False
+        if self._sensing:
+            qm, qdm = np.empty(n), np.empty(n)
+            plant_kernels.sense(q_new, qd_new, self._quantise, self._inv_resolution,
+                                self.encoder_resolution, self._drive_velocity, self._q_counted,
+                                self._v_filtered, self._keep, self._vel_gain, qm, qdm)
+        elif self._noisy:
+            qm, qdm = q_new.copy(), qd_new.copy()
+        else:
+            qm, qdm = q_new, qd_new
+        if self._noisy:
+            rng = self._rng
+            qm = qm + self.position_noise * rng.standard_normal(n)
+            qdm = qdm + self.velocity_noise * rng.standard_normal(n)
+        effort = self._effort(tau_command, tau_applied)
+        self._state = SimState(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
+                               tau_applied, q_start, qd_start, tau_command, effort)
+        return self._state
+
     def _mass_diagonal(self, q: np.ndarray) -> list[float]:
         """Return diag M(q) (kg·m²) as a list, re-evaluated at most every 10 steps."""
         if self._m_diag is None or self._step - self._m_diag_step >= 10:
@@ -539,7 +613,7 @@ class PumaSimulator:
 
     def _stick_slip_substeps(self, tau_applied: np.ndarray) -> np.ndarray:
         """Integrate one step with stick-slip friction (event rule, class docstring); q̈₀."""
-        if not self._compiled:
+        if not (self._compiled and plant_kernels.AVAILABLE):
             return self._stick_slip_substeps_py(tau_applied)
         # compiled kernels around one ABA per substep (plant_kernels.py): the same operations
         # as the Python reference below, bit for bit

@@ -41,6 +41,10 @@ from inverse_dynamics_learner.acceleration import SampleEstimator
 from inverse_dynamics_learner.learner_component import JOINT_STATES, LearnerComponent
 import numpy as np
 import pytest
+from sim_node import plant_kernels
+from sim_node.friction import StickSlipFriction
+from sim_node.puma560 import build_model, default_puma560, RigidBodyDynamics
+from sim_node.simulator import PumaSimulator
 
 NAMES = [f'joint_{i + 1}' for i in range(3)]
 
@@ -203,3 +207,49 @@ def test_window_search_equals_a_search_of_the_whole_ordered_ring(capacity):
         idx = (est._head - c + np.arange(c)) % capacity
         first = np.searchsorted(est._stamps[idx], est._last_stamp - est._window_ns)
         assert est._window_indices().tolist() == idx[first:].tolist()
+
+
+_SENSING = [
+    # the realistic world's sensing and actuator (encoders, drive velocity, noise, ripple)
+    {'encoder_counts': 4000.0, 'velocity_source': 'drive', 'velocity_cutoff_hz': 300.0,
+     'torque_noise': 0.3, 'torque_ripple': 0.2, 'ripple_cycles': 2.0,
+     'effort_source': 'commanded'},
+    # every other branch: no encoders, random sensor noise, measured effort, no ripple
+    {'position_noise': 1e-4, 'velocity_noise': 1e-3, 'torque_noise': 0.1,
+     'effort_source': 'measured', 'effort_noise': 0.05},
+    {'encoder_counts': 1000.0, 'velocity_source': 'true', 'effort_source': 'applied',
+     'torque_ripple': 0.5, 'ripple_cycles': 1.0},
+]
+
+
+@pytest.mark.skipif(not plant_kernels.AVAILABLE, reason='numba not importable')
+@pytest.mark.parametrize('sensing', _SENSING)
+def test_compiled_plant_step_is_bit_for_bit_the_numpy_path(sensing):
+    params = default_puma560()
+    model = build_model(params)
+    sims = []
+    for compiled in (True, False):
+        sim = PumaSimulator(model, StickSlipFriction.from_parameters(params), seed=3,
+                            gear_ratios=params.gear_ratios, effort_limits=params.effort_limits,
+                            **sensing)
+        sim._compiled = compiled
+        sim.reset(np.array([0.0, 0.8, -3.0, 0.1, 0.7, 0.0]),
+                  np.array([0.3, -0.2, 0.3, 0.5, -0.5, 0.4]))
+        sims.append(sim)
+    assert sims[0]._compiled and not sims[1]._compiled
+    rbd = RigidBodyDynamics(model)
+    breakaway = StickSlipFriction.from_parameters(params).static_pos
+    fields = ('q', 'qd', 'q_measured', 'qd_measured', 'qdd_true', 'tau_applied', 'q_start',
+              'qd_start', 'tau_command', 'effort_measured')
+    for k in range(2500):  # coast to rest, then break away and reverse; clamp at the limits
+        tau = rbd.gravity(sims[0].state.q)
+        if k >= 1200:
+            tau = tau + 1.5 * breakaway * np.sin(np.arange(6) + k * 0.004)
+        if k % 500 == 7:
+            tau = tau + 10.0 * params.effort_limits  # clamped
+        a, b = (s.step(tau) for s in sims)
+        assert a.time == b.time and a.step == b.step
+        for name in fields:
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (k, name)
+            assert getattr(a, name).flags.writeable == getattr(b, name).flags.writeable
+    assert np.array_equal(sims[0].stuck, sims[1].stuck)
