@@ -368,6 +368,8 @@ class SampleEstimator(_StateRing):
         self.last_weights = np.zeros(0)
         #: differentiator coefficients c (W,) of the last sample, 1/s² (position) or 1/s
         self.last_coefficients = np.zeros(0)
+        # (relative stamps as bytes, centre offset ns, half span s, P, c, w) of the last fit
+        self._fit_cache: tuple | None = None
 
     def _window_indices(self) -> np.ndarray:
         """Ring indices of the messages of the newest window, oldest first."""
@@ -401,6 +403,22 @@ class SampleEstimator(_StateRing):
             self.skipped['too_few_messages'] += 1
             return None
         stamps = self._stamps[idx]
+        start_ns = int(stamps[0])
+        rel = stamps - start_ns
+        key = rel.tobytes()
+        fit = self._fit_cache
+        if fit is not None and fit[0] == key:
+            # the same relative stamps as the last fit (a steady rate): the same checks pass and
+            # the same functionals result, so they are reused (bit for bit what they would be)
+            _key, offset, half, P, c, w = fit
+            Q = self._q[idx]
+            beta = P @ Q
+            qdd = c @ Q if self.source == 'position' else c @ self._qd[idx]
+            tau = w @ self._effort[idx[1:]]
+            self.last_coefficients = c
+            self.last_weights = w
+            return TrainingSample(stamp_ns=start_ns + offset, q=beta[0], qd=beta[1] / half,
+                                  qdd=qdd, tau=tau)
         if 2 * (stamps[-1] - stamps[0]) < self._window_ns:
             self.skipped['too_short'] += 1
             return None
@@ -430,6 +448,9 @@ class SampleEstimator(_StateRing):
             c = P[1] / half
             qdd = c @ self._qd[idx]
             w = dt * np.cumsum(c[::-1])[::-1][1:]
+        for arr in (P, c, w):
+            arr.flags.writeable = False  # shared with the next samples of the same stamps
+        self._fit_cache = (key, centre_ns - start_ns, half, P, c, w)
         self.last_coefficients = c
         self.last_weights = w
         tau = w @ self._effort[idx[1:]]

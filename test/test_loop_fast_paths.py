@@ -253,3 +253,31 @@ def test_compiled_plant_step_is_bit_for_bit_the_numpy_path(sensing):
             assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (k, name)
             assert getattr(a, name).flags.writeable == getattr(b, name).flags.writeable
     assert np.array_equal(sims[0].stuck, sims[1].stuck)
+
+
+@pytest.mark.parametrize('source', ['position', 'velocity'])
+def test_reused_fit_of_a_steady_rate_is_bit_for_bit_a_fresh_fit(source):
+    rng = np.random.default_rng(7)
+    cached = SampleEstimator(3, window=0.02, min_messages=8, source=source)
+    fresh = SampleEstimator(3, window=0.02, min_messages=8, source=source)
+    t, hits = 0, 0
+    for k in range(600):
+        # steady 1 kHz, then jittered stamps, then a gap, then steady again
+        t += 1_000_000 + (int(rng.integers(0, 200_000)) if 200 <= k < 300 else 0)
+        t += 6_000_000 if k == 400 else 0  # > max_gap = 5 ms
+        state = (t, *rng.normal(size=(3, 3)))
+        cached.push(*state)
+        fresh.push(*state)
+        hits += cached._fit_cache is not None and cached._fit_cache[0] == (
+            cached._stamps[cached._window_indices()]
+            - cached._stamps[cached._window_indices()][0]).tobytes()
+        fresh._fit_cache = None  # always the full fit
+        a, b = cached.estimate(), fresh.estimate()
+        assert (a is None) == (b is None), k
+        if a is not None:
+            assert a.stamp_ns == b.stamp_ns
+            for x, y in zip((a.q, a.qd, a.qdd, a.tau), (b.q, b.qd, b.qdd, b.tau), strict=True):
+                assert x.tobytes() == y.tobytes(), k
+            assert cached.last_weights.tobytes() == fresh.last_weights.tobytes()
+    assert cached.skipped == fresh.skipped and cached.skipped['gap'] > 0
+    assert hits > 300  # the steady parts reuse the fit
