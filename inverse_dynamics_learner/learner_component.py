@@ -202,31 +202,36 @@ class LearnerComponent:
         Buffer well-formed joint states in one vectorised step; False (nothing done) otherwise.
 
         Well formed: JointState objects whose names are the expected ones in the expected
-        order, float64 (n,) position, velocity and effort, finite, valid stamps increasing
+        order, n float64 values each of position, velocity and effort, finite, stamps increasing
         strictly from the last one.  Anything else goes through the per-message path.
         """
-        names, n = self._names_list, self.n_joints
+        names, n, typename = self._names_list, self.n_joints, rm.JOINT_STATE
+        k = len(msgs)
+        stamps: list[int] = []
+        pos, vel, eff = [], [], []
         try:
-            stamps = []
             for m in msgs:
-                if getattr(m, '__msgtype__', None) != rm.JOINT_STATE or m.name != names:
+                if m.__msgtype__ != typename or m.name != names:
                     return False
                 st = m.header.stamp
                 nsec = st.nanosec
                 if not 0 <= nsec < 1_000_000_000:
                     return False
                 stamps.append(st.sec * 1_000_000_000 + nsec)
+                pos.append(m.position)
+                vel.append(m.velocity)
+                eff.append(m.effort)
             last = self._last_js_stamp
             if (last is not None and stamps[0] <= last) or any(
                     a >= b for a, b in zip(stamps, stamps[1:], strict=False)):
                 return False
-            blocks = []
-            for field in ('position', 'velocity', 'effort'):
-                arrays = [getattr(m, field) for m in msgs]
-                if not all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n,)
-                           for a in arrays):
+            # One array per field.  Only float64 (k, n) blocks are taken: that holds exactly
+            # when every message's field converts to n float64 values, as the per-message
+            # parser requires (and the values are the same); the rest takes that path.
+            blocks = [np.array(x) for x in (pos, vel, eff)]
+            for b in blocks:
+                if b.dtype != np.float64 or b.shape != (k, n):
                     return False
-                blocks.append(np.stack(arrays))
             self._estimator.push_many(np.array(stamps, dtype=np.int64), *blocks)
         except (AttributeError, TypeError, ValueError):
             return False
