@@ -60,6 +60,7 @@ from typing import Any
 from inverse_dynamics_learner import ros_messages as rm
 import numpy as np
 import pinocchio as pin
+from sim_node import control_kernels
 from sim_node.trajectories import JointTrajectory
 
 LOGGER = logging.getLogger(__name__)
@@ -166,6 +167,14 @@ class ControllerComponent:
         self.last_desired: np.ndarray | None = None
         self.last_tau = np.zeros(n)
         self.last_tau_ff: np.ndarray | None = None
+        # the PD(+FF) laws on the compiled kernel (bit for bit the numpy expressions below)
+        self._compiled = control_kernels.AVAILABLE and control != 'computed_torque'
+        self._zero_n = np.zeros(n)
+        if self._compiled:  # compile for these arrays now (read-only tables), not in the loop
+            scratch = np.empty(n)
+            control_kernels.pd_command(trajectory.q, trajectory.qd, 0, scratch, scratch,
+                                       self.kp, self.kd, self._zero_n, False, self._neg_limits,
+                                       self.effort_limits, np.empty(n), np.empty(n))
 
     # ------------------------------------------------------------------ inputs
     def receive(self, topic: str, msg: Any) -> None:
@@ -245,10 +254,6 @@ class ControllerComponent:
             i = ((now_ns - self._origin_ns) // self.period_ns) % self._n_samples
         else:
             i = (now_ns // self.period_ns) % self._n_samples
-        e = traj.q[i] - self._q
-        ed = traj.qd[i] - self._qd
-        feedback = self.kp * e
-        feedback += self.kd * ed
         ff = self._ff
         tau_ff = ff.pop(now_ns, None)
         if self.control == 'pd':
@@ -261,20 +266,29 @@ class ControllerComponent:
             for t in [t for t in ff if t < now_ns]:
                 del ff[t]
             self._ff_oldest = min(ff) if ff else None
-        if self.control == 'computed_torque':
-            M = pin.crba(self._model, self._data, self._q)
-            M = np.triu(M) + np.triu(M, 1).T
-            feedback = M @ feedback
         if tau_ff is None and self.control != 'pd':
             self.feedforward_missing += 1
             if not self._missing_logged and now_ns > 0:
                 LOGGER.warning('no feedforward for t = %.3f s: feedback only', now_ns * 1e-9)
                 self._missing_logged = True
-            tau = feedback
+        if self._compiled:
+            e, tau = np.empty(self.n_joints), np.empty(self.n_joints)
+            control_kernels.pd_command(
+                traj.q, traj.qd, i, self._q, self._qd, self.kp, self.kd,
+                self._zero_n if tau_ff is None else tau_ff, tau_ff is not None,
+                self._neg_limits, self.effort_limits, e, tau)
         else:
+            e = traj.q[i] - self._q
+            ed = traj.qd[i] - self._qd
+            feedback = self.kp * e
+            feedback += self.kd * ed
+            if self.control == 'computed_torque':
+                M = pin.crba(self._model, self._data, self._q)
+                M = np.triu(M) + np.triu(M, 1).T
+                feedback = M @ feedback
             tau = feedback if tau_ff is None else tau_ff + feedback
-        tau = np.maximum(tau, self._neg_limits)  # = np.clip, several times cheaper
-        np.minimum(tau, self.effort_limits, out=tau)
+            tau = np.maximum(tau, self._neg_limits)  # = np.clip, several times cheaper
+            np.minimum(tau, self.effort_limits, out=tau)
         if not math.isfinite(sum(tau.tolist())):  # NaN stays NaN through the clamp
             raise ValueError(f'torque command is not finite at t = {now_ns * 1e-9} s: {tau}')
         self.last_error = e

@@ -580,12 +580,7 @@ class PumaSimulator:
                 and math.hypot(*q.tolist()) < self.max_position):
             self._diverge(t, q, qd, tau_applied)
         q_new, qd_new = q.copy(), qd.copy()
-        q_new.flags.writeable = False
-        qd_new.flags.writeable = False
-        qdd_true.flags.writeable = False
-        tau_applied.flags.writeable = False
-        tau_command.flags.writeable = False
-        if self._sensing:
+        if self._sensing:  # (before the read-only flags: the kernel's compiled signature)
             qm, qdm = np.empty(n), np.empty(n)
             plant_kernels.sense(q_new, qd_new, self._quantise, self._inv_resolution,
                                 self.encoder_resolution, self._drive_velocity, self._q_counted,
@@ -594,6 +589,11 @@ class PumaSimulator:
             qm, qdm = q_new.copy(), qd_new.copy()
         else:
             qm, qdm = q_new, qd_new
+        q_new.flags.writeable = False
+        qd_new.flags.writeable = False
+        qdd_true.flags.writeable = False
+        tau_applied.flags.writeable = False
+        tau_command.flags.writeable = False
         if self._noisy:
             rng = self._rng
             qm = qm + self.position_noise * rng.standard_normal(n)

@@ -41,10 +41,19 @@ from inverse_dynamics_learner.acceleration import SampleEstimator
 from inverse_dynamics_learner.learner_component import JOINT_STATES, LearnerComponent
 import numpy as np
 import pytest
-from sim_node import plant_kernels
+from sim_node import control_kernels, plant_kernels
+from sim_node.controller_component import ControllerComponent
+from sim_node.controllers import PD_KD, PD_KP
 from sim_node.friction import StickSlipFriction
-from sim_node.puma560 import build_model, default_puma560, RigidBodyDynamics
+from sim_node.puma560 import (
+    build_model,
+    default_puma560,
+    JOINT_NAMES,
+    PUMA_EFFORT_LIMITS,
+    RigidBodyDynamics,
+)
 from sim_node.simulator import PumaSimulator
+from sim_node.trajectories import asterisk_joint_trajectory
 
 NAMES = [f'joint_{i + 1}' for i in range(3)]
 
@@ -281,3 +290,42 @@ def test_reused_fit_of_a_steady_rate_is_bit_for_bit_a_fresh_fit(source):
             assert cached.last_weights.tobytes() == fresh.last_weights.tobytes()
     assert cached.skipped == fresh.skipped and cached.skipped['gap'] > 0
     assert hits > 300  # the steady parts reuse the fit
+
+
+@pytest.mark.skipif(not control_kernels.AVAILABLE, reason='numba not importable')
+@pytest.mark.parametrize('control', ['pd_feedforward', 'pd'])
+def test_compiled_controller_law_is_bit_for_bit_the_numpy_path(control):
+    traj = asterisk_joint_trajectory(build_model(default_puma560()), n_rays=2)
+    names = list(JOINT_NAMES)
+    ctrls = [ControllerComponent(traj, names, control, PD_KP, PD_KD, PUMA_EFFORT_LIMITS)
+             for _ in range(2)]
+    ctrls[1]._compiled = False
+    assert ctrls[0]._compiled
+    rng = np.random.default_rng(8)
+    seen_clamp = seen_missing = False
+    for k in range(3000):
+        now = k * 1_000_000
+        # measured state near the desired one; now and then far off (clamped torques)
+        far = 50.0 if k % 97 == 0 else 1e-3
+        q = traj.q[k % traj.n_samples] + far * rng.normal(size=6)
+        qd = traj.qd[k % traj.n_samples] + far * rng.normal(size=6)
+        js = rm.joint_state(now, names, q, qd, None)
+        if k % 10 == 0 and k % 300 != 0:  # feedforward for the next 10 ms (some missing)
+            times = np.arange(10, dtype=np.int64) * 1_000_000
+            pts = traj.q[(k + np.arange(10)) % traj.n_samples]
+            ff = rm.joint_trajectory(now, names, times, pts, efforts=rng.normal(size=(10, 6)))
+        else:
+            ff = None
+        outs = []
+        for c in ctrls:
+            c.receive('/joint_states', js)
+            if ff is not None:
+                c.receive('/feedforward', ff)
+            outs.append(dict(c.update(now)))
+        a, b = (o['/effort_controller/commands'].data for o in outs)
+        assert a.tobytes() == b.tobytes(), k
+        assert ctrls[0].last_error.tobytes() == ctrls[1].last_error.tobytes()
+        seen_clamp |= bool(np.any(np.abs(a) == PUMA_EFFORT_LIMITS))
+        seen_missing |= ctrls[0].last_tau_ff is None
+    assert seen_clamp and seen_missing
+    assert ctrls[0].feedforward_missing == ctrls[1].feedforward_missing
