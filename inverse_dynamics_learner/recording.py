@@ -611,6 +611,21 @@ class McapRecorder:
         ``publish_time_ns`` defaults to the log time. Raises ValueError for an unknown topic,
         a message of another type, a bad or decreasing time; nothing is written then.
         """
+        ch = self._channels.get(topic)
+        if (publish_time_ns is None and ch is not None and type(log_time_ns) is int
+                and 0 <= log_time_ns and ch.last_ns <= log_time_ns and not self._closed
+                and getattr(msg, '__msgtype__', None) == ch.typename):
+            # the common case in one piece (the checks below pass): serialise and append
+            t = log_time_ns
+            data = self._serialize(msg, ch.typename)
+            ch.last_ns = t
+            ch.count += 1
+            self._writer.add_message(ch.id, t, data, t, ch.count)
+            if self._start_ns is None or t < self._start_ns:
+                self._start_ns = t
+            if t > self._end_ns:
+                self._end_ns = t
+            return
         ch, t = self._channel(topic, log_time_ns)
         if getattr(msg, '__msgtype__', None) != ch.typename:
             got = getattr(msg, '__msgtype__', type(msg).__name__)

@@ -724,13 +724,35 @@ def _cdr_stamp_names(header: Any, names: Any) -> tuple[bytes, int]:
     return head, len(head)
 
 
+@lru_cache(maxsize=64)
+def _cdr_seq_heads(pos: int, counts: tuple[int, ...]) -> tuple[bytes, ...]:
+    """Return the padding + length prefix of consecutive sequence<float64> from ``pos``."""
+    heads = []
+    for count in counts:
+        pad = -pos & 3
+        pos += pad + 4
+        if not count:
+            heads.append(_PAD[pad] + b'\x00\x00\x00\x00')
+            continue
+        pad8 = -pos & 7
+        heads.append(_PAD[pad] + _U32.pack(count) + _PAD[pad8])
+        pos += pad8 + 8 * count
+    return tuple(heads)
+
+
 def _cdr_joint_state(msg: Any) -> list[bytes]:
-    head, pos = _cdr_stamp_names(msg.header, msg.name)
-    buf = [_CDR_LE, head]
-    pos = _cdr_f64_seq(pos, msg.position, buf)
-    pos = _cdr_f64_seq(pos, msg.velocity, buf)
-    _cdr_f64_seq(pos, msg.effort, buf)
-    return buf
+    header = msg.header
+    stamp = header.stamp
+    tail = _cdr_header_tail(header.frame_id, tuple(msg.name))
+    p, v, e = msg.position, msg.velocity, msg.effort
+    ndarray, f64 = np.ndarray, _F64
+    for arr in (p, v, e):
+        if type(arr) is not ndarray or arr.dtype is not f64 or arr.ndim != 1:
+            raise _NotFastError
+    # (the prefixes of the three arrays depend only on where they start and their lengths)
+    hp, hv, he = _cdr_seq_heads(8 + len(tail), (p.shape[0], v.shape[0], e.shape[0]))
+    return [_CDR_LE, _TIME.pack(stamp.sec, stamp.nanosec), tail, hp, p.tobytes(), hv,
+            v.tobytes(), he, e.tobytes()]
 
 
 def _cdr_joint_trajectory(msg: Any) -> list[bytes]:
