@@ -53,6 +53,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from functools import cache, lru_cache
 from math import isfinite as _isfinite
+from operator import is_ as _is
 import struct
 from typing import Any, NamedTuple
 
@@ -369,7 +370,42 @@ def joint_trajectory(
         for p, v, a, e, t in zip(*rows, times.tolist(), strict=True)
     ]
     header = Header(stamp=ns_to_time(stamp_ns), frame_id=frame_id)
-    return JointTrajectory(header=header, joint_names=names_l, points=points)
+    msg = JointTrajectory(header=header, joint_names=names_l, points=points)
+    # The (K, n) arrays behind the points' rows, for the parser and the CDR writer
+    # (`_built_blocks` checks that the points still hold exactly these rows).
+    msg.__dict__[_BLOCKS] = (points, tuple(points), tuple(tuple(r) for r in rows),
+                             (pos, vel, acc, eff))
+    return msg
+
+
+#: attribute of a JointTrajectory built by `joint_trajectory`: its points' source arrays
+_BLOCKS = '_idl_point_blocks'
+_POINT_FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
+
+
+def _built_blocks(msg: Any) -> tuple[np.ndarray | None, ...] | None:
+    """
+    Return the (K, n) arrays whose rows are the points' fields, if ``msg`` still holds them.
+
+    For a message from `joint_trajectory` whose points list, points and field arrays are
+    still the objects it made (identity checks; the rows are views of these arrays, so writes
+    into them show here too; a copied message has copies, not views, and is not taken),
+    returns (positions, velocities, accelerations, efforts), None for a field empty in every
+    point; otherwise (another message, anything replaced) None.
+    """
+    cache = getattr(msg, '__dict__', {}).get(_BLOCKS)
+    if cache is None:
+        return None
+    points, point_objs, rows, blocks = cache
+    if msg.points is not points or len(points) != len(point_objs) \
+            or not all(map(_is, points, point_objs)):
+        return None
+    for attr, field_rows, block in zip(_POINT_FIELDS, rows, blocks, strict=True):
+        if block is not None and field_rows and field_rows[0].base is not block:
+            return None  # (copy.deepcopy, pickle: the rows are no longer views)
+        if not all(map(_is, [getattr(p, attr) for p in points], field_rows)):
+            return None
+    return blocks
 
 
 def float64_multiarray(values: Any) -> Any:
@@ -592,6 +628,20 @@ def _parse_trajectory_fast(msg: Any, want: tuple[str, ...],
     if listed[0] < 0 or not all(a < b for a, b in zip(listed, listed[1:], strict=False)):
         return None
     out: list[np.ndarray | None] = []
+    blocks = _built_blocks(msg)
+    if blocks is not None:  # the builder's arrays: the same checks on them as a whole
+        for label, block in zip(_TRAJ_FIELDS, blocks, strict=True):
+            if block is None:
+                if label in require:
+                    return None
+                out.append(None)
+                continue
+            if block.shape != (k, n) or not (_isfinite(float(block.sum()))
+                                             or bool(np.isfinite(block).all())):
+                return None
+            out.append(block[:, perm] if perm is not None else block.copy())
+        return ParsedTrajectory(stamp.sec * _NS + stamp.nanosec,
+                                np.array(listed, dtype=np.int64), *out)
     for label, attr in _TRAJ_FIELDS.items():
         arrays = [getattr(p, attr) for p in points]
         try:
@@ -755,9 +805,76 @@ def _cdr_joint_state(msg: Any) -> list[bytes]:
             v.tobytes(), he, e.tobytes()]
 
 
+@lru_cache(maxsize=32)
+def _cdr_points_layout(pos: int, k: int, counts: tuple[int, ...]) -> tuple[Any, ...]:
+    """
+    Byte layout of K points with ``counts`` values per field (same in every point) from ``pos``.
+
+    Returns (template (bytes of the points section with every padding and length prefix
+    written, zeros for the values), index arrays of the value bytes of each field (point-major)
+    or None, index array of the 8 bytes of each time_from_start).  Alignment is relative to
+    the data start, so ``pos`` matters modulo 8 only (callers pass ``pos & 7``).
+    """
+    start = pos
+    buf = bytearray()
+    field_idx: list[list[int]] = [[] for _ in counts]
+    dur_idx: list[int] = []
+    for _ in range(k):
+        for f, count in enumerate(counts):
+            pad = -pos & 3
+            buf += _PAD[pad] + _U32.pack(count)
+            pos += pad + 4
+            if count:
+                pad8 = -pos & 7
+                buf += _PAD[pad8]
+                pos += pad8
+                field_idx[f].extend(range(pos - start, pos - start + 8 * count))
+                buf += bytes(8 * count)
+                pos += 8 * count
+        pad = -pos & 3
+        buf += _PAD[pad]
+        pos += pad
+        dur_idx.extend(range(pos - start, pos - start + 8))
+        buf += bytes(8)
+        pos += 8
+    template = np.frombuffer(bytes(buf), dtype=np.uint8)
+    idx = tuple(np.array(i, dtype=np.intp) if i else None for i in field_idx)
+    return template, idx, np.array(dur_idx, dtype=np.intp)
+
+
+_DURATION = np.dtype([('sec', '<i4'), ('nanosec', '<u4')])
+
+
+def _cdr_points_from_blocks(pos: int, points: list[Any], blocks: tuple[Any, ...]) -> bytes:
+    """CDR of ``points`` (a message from `joint_trajectory`) from their (K, n) arrays."""
+    k = len(points)
+    counts = tuple(0 if b is None else b.shape[1] for b in blocks)
+    for b in blocks:
+        if b is not None and (b.dtype is not _F64 or b.shape[0] != k):
+            raise _NotFastError
+    template, idx, dur_idx = _cdr_points_layout(pos & 7, k, counts)
+    out = template.copy()
+    for b, i in zip(blocks, idx, strict=True):
+        if i is not None:
+            out[i] = b.reshape(-1).view(np.uint8)  # row-major: point by point
+    durations = [p.time_from_start for p in points]
+    try:  # (out of int32 / uint32 range: OverflowError, as struct.error in the loop writer)
+        times = np.array([(d.sec, d.nanosec) for d in durations], dtype=_DURATION)
+    except (OverflowError, TypeError, ValueError):
+        raise _NotFastError from None
+    out[dur_idx] = times.view(np.uint8)
+    return out.tobytes()
+
+
 def _cdr_joint_trajectory(msg: Any) -> list[bytes]:
     head, pos = _cdr_stamp_names(msg.header, msg.joint_names)
     points = msg.points
+    blocks = _built_blocks(msg)
+    if blocks is not None and points:
+        pad = -pos & 3
+        pos += pad + 4
+        return [_CDR_LE, head, _PAD[pad] + _U32.pack(len(points)),
+                _cdr_points_from_blocks(pos, points, blocks)]
     pad = -pos & 3
     buf = [_CDR_LE, head, _PAD[pad] + _U32.pack(len(points))]
     pos += pad + 4

@@ -34,6 +34,7 @@ push and window search, ...) must give exactly what the one-message-at-a-time re
 the same bytes, the same counters, the same errors.
 """
 
+import copy
 import logging
 
 from inverse_dynamics_learner import ros_messages as rm
@@ -329,3 +330,92 @@ def test_compiled_controller_law_is_bit_for_bit_the_numpy_path(control):
         seen_missing |= ctrls[0].last_tau_ff is None
     assert seen_clamp and seen_missing
     assert ctrls[0].feedforward_missing == ctrls[1].feedforward_missing
+
+
+def _rosbags_cdr(msg):
+    return bytes(rm.TYPESTORE.serialize_cdr(msg, msg.__msgtype__, little_endian=True))
+
+
+def _general_parse(msg, names, require):
+    saved = rm._parse_trajectory_fast
+    rm._parse_trajectory_fast = lambda *args: None
+    try:
+        return rm.parse_joint_trajectory(msg, names, require=require)
+    finally:
+        rm._parse_trajectory_fast = saved
+
+
+def _edits():
+    """Return changes made to a built trajectory after building (each must be seen)."""
+    def write_in_place(m):
+        m.points[1].positions[2] = 7.0
+
+    def replace_array(m):
+        m.points[0].velocities = np.arange(3.0)
+
+    def replace_point(m):
+        m.points[2] = rm.JointTrajectoryPoint(
+            positions=np.ones(3), velocities=np.ones(3), accelerations=np.ones(3),
+            effort=rm._EMPTY, time_from_start=m.points[2].time_from_start)
+
+    def append_point(m):
+        p = m.points[-1]
+        m.points.append(rm.JointTrajectoryPoint(
+            positions=p.positions.copy(), velocities=p.velocities.copy(),
+            accelerations=p.accelerations.copy(), effort=rm._EMPTY,
+            time_from_start=rm.Duration(sec=9, nanosec=0)))
+
+    def new_list(m):
+        m.points = list(m.points[:2])
+
+    def change_time(m):
+        m.points[1].time_from_start.nanosec += 1
+
+    def nan_in_place(m):
+        m.points[0].accelerations[0] = np.nan
+
+    def rename(m):
+        m.joint_names = [NAMES[2], NAMES[0], NAMES[1]]
+
+    def deep_copy_then_write(m):
+        c = copy.deepcopy(m)
+        c.points[1].positions[0] = 3.0  # a copy's rows are not views of the copied blocks
+        m.__dict__.update(c.__dict__)
+
+    return [write_in_place, replace_array, replace_point, append_point, new_list,
+            change_time, nan_in_place, rename, deep_copy_then_write]
+
+
+@pytest.mark.parametrize('edit', _edits(), ids=lambda f: f.__name__)
+def test_built_trajectory_fast_paths_see_every_later_change(edit):
+    rng = np.random.default_rng(9)
+    times = np.arange(4, dtype=np.int64) * 1_000_000
+    msg = rm.joint_trajectory(5_000_000, NAMES, times, rng.normal(size=(4, 3)),
+                              rng.normal(size=(4, 3)), rng.normal(size=(4, 3)),
+                              frame_id='f')
+    assert rm._built_blocks(msg) is not None
+    edit(msg)
+    assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == _rosbags_cdr(msg)
+    require = ('positions', 'velocities', 'accelerations')
+    try:
+        want = _general_parse(msg, NAMES, require)
+    except rm.MessageError as err:
+        with pytest.raises(rm.MessageError) as got:
+            rm.parse_joint_trajectory(msg, NAMES, require=require)
+        assert got.value.reason == err.reason
+        return
+    have = rm.parse_joint_trajectory(msg, NAMES, require=require)
+    assert have.stamp_ns == want.stamp_ns
+    assert have.times_from_start_ns.tolist() == want.times_from_start_ns.tolist()
+    for a, b in zip(have[2:], want[2:], strict=True):
+        assert (a is None and b is None) or a.tobytes() == b.tobytes()
+
+
+def test_built_trajectory_parse_returns_arrays_the_caller_owns():
+    pos = np.ones((2, 3))
+    msg = rm.joint_trajectory(0, NAMES, np.array([0, 1]), pos, efforts=np.zeros((2, 3)))
+    parsed = rm.parse_joint_trajectory(msg, NAMES, require=('positions', 'efforts'))
+    parsed.positions[0, 0] = 5.0
+    parsed.efforts[1, 1] = 5.0
+    assert msg.points[0].positions[0] == 1.0 and msg.points[1].effort[1] == 0.0
+    assert pos[0, 0] == 1.0  # the builder copied its input
