@@ -162,13 +162,13 @@ class LearnerComponent:
     # ------------------------------------------------------------------ inputs
     @property
     def estimator(self) -> SampleEstimator | AccelerationEstimator:
-        """The sample estimator, holding every joint state received so far."""
+        """Return the sample estimator, holding every joint state received so far."""
         self._drain_joint_states()
         return self._estimator
 
     @property
     def rejected(self) -> Counter[str]:
-        """Rejected messages so far per ``topic:reason`` (also those queued until now)."""
+        """Return the rejected messages so far per ``topic:reason`` (queued ones included)."""
         self._drain_joint_states()
         return self._rejected
 

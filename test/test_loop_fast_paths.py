@@ -100,8 +100,8 @@ def test_push_many_equals_push_one_by_one_also_across_the_ring_wrap(capacity):
         batch = states[k:k + 7]
         for s in batch:
             one.push(*s)
-        many.push_many(np.array([s[0] for s in batch]), *(np.stack([s[i] for s in batch])
-                                                           for i in (1, 2, 3)))
+        fields = [np.stack([s[i] for s in batch]) for i in (1, 2, 3)]
+        many.push_many(np.array([s[0] for s in batch]), *fields)
         a, b = one.estimate(), many.estimate()
         assert (a is None) == (b is None)
         if a is not None:
