@@ -181,10 +181,25 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
                 for topic, msg in messages:
                     receive(topic, msg)
                 produced = self.component.update(now_ns)
+            self.publish(produced)
+            return produced
+
+        def receive(self, topic: str, msg: Any) -> None:
+            """Give one message (rosbags) to the component (the one-process ``graph``)."""
+            with self.lock:
+                self.component.receive(topic, msg)
+
+        def update(self, now_ns: int) -> list[tuple[str, Any]]:
+            """Run the component's tick at ``now_ns`` (ns); return its messages, unpublished."""
+            with self.lock:
+                return self.component.update(now_ns)
+
+        def publish(self, produced: list[tuple[str, Any]]) -> bool:
+            """Publish (topic, rosbags message) pairs as CDR; False once the context is gone."""
             for topic, msg in produced:
                 if not ra.publish_while_ok(self, self.pubs[topic], ra.serialized(msg)):
-                    break  # shutting down (Ctrl-C)
-            return produced
+                    return False  # shutting down (Ctrl-C)
+            return True
 
         def _reset(self, request: Any, response: Any) -> Any:
             with self.lock:

@@ -1073,24 +1073,29 @@ def test_graph_publishes_what_the_runner_computes_in_one_process(ros, monkeypatc
     from sim_node.runner import Runner
 
     monkeypatch.setattr(node_setup, 'DeadlineLoop', GatedLoop)
+    threads_before = threading.active_count()
     nodes = graph_node.build_graph(node_base(**FAST, **IDEAL_SIM), SENSOR_QOS, SRV,
                                    SetParametersResult, ParameterType)
     sim, learner, ctrl = nodes
     assert [n.fake_name for n in nodes] == ['puma_sim', 'learner', 'controller']
     assert not sim.fake_subs and not learner.fake_subs and not ctrl.fake_subs  # direct calls
     try:
+        # everything on the plant thread: step 0 has run once the loop waits for its gate
         deadline = time.monotonic() + 10.0
-        for k in range(60):
-            if k:
-                sim.loop.advance()
-            # let the learner thread finish its tick (the runner's order: it answers at once)
-            while k % 10 == 0 and learner.ticker.done < k // 10 + 1:
-                assert time.monotonic() < deadline, 'the learner thread is stuck'
-                time.sleep(1e-4)
+        while sim.loop.steps < 1:
+            assert time.monotonic() < deadline, 'the plant thread did not start'
+            time.sleep(1e-4)
+        sim.loop.advance(59)
+        assert threading.active_count() <= threads_before + 1  # the plant thread only
     finally:
         for node in nodes:
             node.destroy_node()
     assert not sim.thread.is_alive() and all(n.fake_destroyed for n in nodes)
+    # a component warning (the fallback's switch to the learner) is forwarded once, not by
+    # each of the three nodes of the process
+    switch = 'sim_node.feedforward_fallback: learned feedforward back'
+    logged = [n.fake_logger.text('warning').count(switch) for n in nodes]
+    assert sorted(logged) == [0, 0, 1], logged
     # the truth: the in-process runner with the same components (and the same fallback)
     twin_ctrl = node_setup.build_controller_component(ctrl.params)
     recorder = _ListRecorder()
