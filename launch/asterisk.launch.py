@@ -39,10 +39,11 @@ Usage::
 Launch arguments:
 
 * ``single_process``: ``true`` (default) runs the three nodes in one process (the ``graph``
-  executable: the plant, the controller and the learner call each other directly and still
-  publish every topic; see ``sim_node/graph_node.py``; on a 2-core machine 668-1001 Hz
-  measured, docs/ros.md); ``false`` runs ``puma_sim``, ``learner`` and ``controller`` as three
-  processes that talk over DDS only (e.g. to replace one of them by your own node).
+  executable: the plant, the controller and the learner call each other directly on the
+  plant's thread and still publish every topic; see ``sim_node/graph_node.py`` and the
+  measured rates in docs/ros.md); ``false`` runs ``puma_sim``, ``learner`` and
+  ``controller`` as three processes that talk over DDS only (e.g. to replace one of them by
+  your own node).
 * ``params_file``: ROS 2 parameters YAML read by all three nodes (default: the package's
   ``config/asterisk.yaml``, the same file ``invdyn run`` reads).
 * ``use_sim_time``: ``false`` (default). The learner and the controller take their time from
