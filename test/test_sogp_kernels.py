@@ -352,7 +352,9 @@ def test_no_compilation_in_the_default_learner_after_construction():
     learner = SogpLearner(6, AdaptiveRigidBodyPrior.from_prior(base), prior_refresh_samples=50,
                           replay_size=200, std_guard=1.0)
     kernels = (rigid_body_kernels.torques, rigid_body_kernels.regressor,
-               sogp_kernels.fold_regressor, sogp_kernels.predict_many)
+               sogp_kernels.fold_regressor, sogp_kernels.predict_many,
+               sogp_kernels.ard_neg_sq_dists, sogp_kernels.ard_fill_kernel,
+               sogp_kernels.ard_nlml_gradient)
     before = [len(k.signatures) for k in kernels]
     assert all(before)
     rng = np.random.default_rng(10)
@@ -363,5 +365,6 @@ def test_no_compilation_in_the_default_learner_after_construction():
         learner.tick()
         learner.predict(X[t:t + 10, :6], X[t:t + 10, 6:12], X[t:t + 10, 12:])
     assert learner.n_prior_refreshes > 0  # refresh builds ran (replay residuals, swaps)
+    assert sum(a.n_evaluations for a in learner._adapters) > 0  # optimiser segments ran
     base(X[:3])
     assert [len(k.signatures) for k in kernels] == before
