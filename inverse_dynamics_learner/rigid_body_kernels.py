@@ -54,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from .sogp_kernels import _jit, AVAILABLE
+from .sogp_kernels import _jit, _jit_inline, AVAILABLE
 
 _AXES = {'JointModelRX': (1.0, 0.0, 0.0), 'JointModelRY': (0.0, 1.0, 0.0),
          'JointModelRZ': (0.0, 0.0, 1.0)}
@@ -290,10 +290,12 @@ def _regressor(parents, Rpl, ppl, axes, grav, vs, X, Y):  # noqa: ANN001, ANN202
             Y[t, j, b + 3 * n + j] = abs(s)
 
 
-_cross = _jit(_cross)
-_kinematics = _jit(_kinematics)
-_body_force = _jit(_body_force)
-_force_to_parent = _jit(_force_to_parent)
+# helpers inlined into the two entry points (see sogp_kernels._jit_inline: same numbers whether
+# compiled in this process or loaded from numba's cache)
+_cross = _jit_inline(_cross)
+_kinematics = _jit_inline(_kinematics)
+_body_force = _jit_inline(_body_force)
+_force_to_parent = _jit_inline(_force_to_parent)
 torques = _jit(_torques)
 regressor = _jit(_regressor)
 

@@ -80,6 +80,20 @@ def _jit(fn: Any) -> Any:
         return numba.njit(cache=False, nogil=True, fastmath=_FAST)(fn)
 
 
+def _jit_inline(fn: Any) -> Any:
+    """
+    Compile ``fn`` for calls from other kernels only: inlined into each caller's Numba IR.
+
+    A kernel that calls a separately compiled kernel rounds differently (fast-math across the
+    call) depending on whether the callee was compiled in this process or loaded from numba's
+    cache: a fresh install's first run gave other numbers than every later run.  Inlined at
+    the IR level, each caller is one self-contained compiled (and cached) unit.
+    """
+    if numba is None:
+        return fn
+    return numba.njit(inline='always', nogil=True, fastmath=_FAST)(fn)
+
+
 def _delete_one(alpha, C, Q, bv, target, active, size, col, j, loc):  # noqa: ANN001
     """Csató's exact deletion of BV slot ``loc`` of output j (``SparseOnlineGPBank._delete``)."""
     m1 = alpha.shape[1]
@@ -310,8 +324,8 @@ def _predict_one(alpha, C, bv, amp, w, noise, x, with_var, include_noise, k, mea
 
 def _predict_many(alpha, C, bv, amp, w, noise, X, with_var, include_noise, k, mean, var):  # noqa
     """`_predict_one` for each row of X (N, d) into mean (N, n) and var (N, n)."""
-    for t in range(X.shape[0]):  # predict_one: the compiled `_predict_one` (bound below)
-        predict_one(alpha, C, bv, amp, w, noise, X[t], with_var, include_noise, k, mean[t],
+    for t in range(X.shape[0]):  # _predict_one_in: `_predict_one` inlined (bound below)
+        _predict_one_in(alpha, C, bv, amp, w, noise, X[t], with_var, include_noise, k, mean[t],
                     var[t])
 
 
@@ -348,7 +362,7 @@ def _givens_fold(Rz, rows):  # noqa: ANN001, ANN202
     bodies before j) cost nothing.  O(p²) per row.
     """
     for r in range(rows.shape[0]):
-        givens_row(Rz, rows[r])
+        _givens_row_in(Rz, rows[r])
 
 
 def _fold_regressor(Rz, Y, T, A, theta0, theta_std, inv_noise, stiction, n_rows,  # noqa
@@ -379,18 +393,22 @@ def _fold_regressor(Rz, Y, T, A, theta0, theta_std, inv_noise, stiction, n_rows,
                 acc += y * theta0[k]
                 row[k] = (y * theta_std[k]) * wij
             row[p] = (T[i, j] - acc) * wij
-            givens_row(Rz, row)
+            _givens_row_in(Rz, row)
     return learned
 
 
-_delete_one = _jit(_delete_one)
-_kvec = _jit(_kvec)
-_update_one = _jit(_update_one)
-update_one = _update_one
+# helpers called from other kernels are inlined there (`_jit_inline`); the names without a
+# leading underscore are the entry points called from Python
+_delete_one = _jit_inline(_delete_one)
+_kvec = _jit_inline(_kvec)
+update_one = _jit(_update_one)
+_update_one = _jit_inline(_update_one)
 update_many = _jit(_update_many)
 predict_one = _jit(_predict_one)
+_predict_one_in = _jit_inline(_predict_one)
 predict_many = _jit(_predict_many)
 givens_row = _jit(_givens_row)
+_givens_row_in = _jit_inline(_givens_row)
 givens_fold = _jit(_givens_fold)
 fold_regressor = _jit(_fold_regressor)
 
