@@ -326,7 +326,7 @@ def _predict_many(alpha, C, bv, amp, w, noise, X, with_var, include_noise, k, me
     """`_predict_one` for each row of X (N, d) into mean (N, n) and var (N, n)."""
     for t in range(X.shape[0]):  # _predict_one_in: `_predict_one` inlined (bound below)
         _predict_one_in(alpha, C, bv, amp, w, noise, X[t], with_var, include_noise, k, mean[t],
-                    var[t])
+                        var[t])
 
 
 def _givens_row(Rz, a):  # noqa: ANN001, ANN202
