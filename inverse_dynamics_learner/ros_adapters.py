@@ -530,13 +530,27 @@ def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
     the node spins until Ctrl-C or an external shutdown, is destroyed and 0 is returned. An
     error raised by a callback while the context is shutting down (Ctrl-C during a timer) also
     ends the run with 0 and no traceback, and a second SIGINT during the clean-up is ignored.
-    rclpy is imported here, lazily, so this module imports without ROS.
+    rclpy is imported here, lazily, so this module imports without ROS. SIGINT raises no
+    KeyboardInterrupt while the node runs (rclpy's handler shuts it down), also during start-up.
     """
+    pin_blas_threads(1)
+    # Before rclpy.init, so that rclpy's own SIGINT handler (it shuts the contexts down and
+    # wakes the executor) chains to this one instead of Python's KeyboardInterrupt: raised at
+    # an arbitrary bytecode, that left half-built rclpy objects behind (a traceback from
+    # ``Future.__del__`` at exit, seen on real Jazzy when Ctrl-C hit the executor making a task)
+    previous_sigint = _sigint_without_exception()
+    try:
+        return _run_node(name, build, args, startup_errors)
+    finally:
+        _restore_sigint(previous_sigint)
+
+
+def _run_node(name: str, build: Callable[[], Any], args: list[str] | None,
+              startup_errors: tuple[type[BaseException], ...]) -> int:
+    """`run_node` after the SIGINT handler is set."""
     import rclpy
-    import rclpy.executors
     import rclpy.logging
 
-    pin_blas_threads(1)
     try:
         rclpy.init(args=args)
     except Exception as err:  # rclpy._rclpy_pybind11.RCLError: arguments or params file
@@ -550,6 +564,10 @@ def run_node(name: str, build: Callable[[], Any], args: list[str] | None = None,
         rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
         rclpy.try_shutdown()
         return 1
+    except Exception:
+        if rclpy.ok():
+            raise
+        return 0  # Ctrl-C during start-up: the context went away under the node being built
     nodes = list(built) if isinstance(built, (list, tuple)) else [built]
     try:
         _spin_until_shutdown(nodes)
@@ -598,6 +616,22 @@ def _context_ends(rclpy: Any, timeout: float) -> bool:
             return False
         time.sleep(0.01)
     return True
+
+
+def _sigint_without_exception() -> Any:
+    """
+    Make SIGINT raise nothing in Python (main thread only); return the previous handler or None.
+
+    rclpy's handler, installed by ``rclpy.init`` on top of this one, does the shutdown: the
+    executor then ends with ``ExternalShutdownException`` at a defined point.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGINT, _quiet_sigint)
+
+
+def _quiet_sigint(signum: int, frame: Any) -> None:
+    """SIGINT handler that only lets rclpy's shutdown (chained before it) take its course."""
 
 
 def _ignore_sigint() -> Any:

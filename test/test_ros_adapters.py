@@ -39,6 +39,10 @@ descriptor, range enforced).
 from array import array
 from math import inf, nan
 import os
+import signal
+import sys
+import time
+import types
 
 from inverse_dynamics_learner import learner_setup
 from inverse_dynamics_learner import ros_adapters as ra
@@ -495,3 +499,59 @@ def test_decode_or_count_decodes_good_bytes_and_counts_bad_ones():
     assert ra.decode_or_count(node, b'\x00\x01\x00\x00\xff', rm.JOINT_STATE) is None
     assert node.undecodable == 1
     assert len(warnings) == 1 and rm.JOINT_STATE in warnings[0][0] and warnings[0][1] == 5.0
+
+
+def test_run_node_sigint_raises_no_keyboard_interrupt_inside_the_executor(monkeypatch):
+    """
+    Ctrl-C while spinning: no KeyboardInterrupt at an arbitrary bytecode, a clean 0 exit.
+
+    rclpy's own SIGINT handler (installed by init, chained before the Python one) shuts the
+    context down, and the executor ends with ExternalShutdownException. A KeyboardInterrupt
+    raised inside the executor's code leaves half-built rclpy objects (on real Jazzy: a
+    ``Future.__del__`` traceback at exit). Here the fake executor sends itself SIGINT and
+    records what Python raised.
+    """
+    seen = types.SimpleNamespace(interrupted=False, spun=False, destroyed=False)
+    external = type('ExternalShutdownException', (Exception,), {})
+
+    class Executor:
+
+        def add_node(self, node):
+            pass
+
+        def spin(self):
+            seen.spun = True
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                for _ in range(100):  # Python runs its handler between these bytecodes
+                    time.sleep(0.001)
+            except KeyboardInterrupt:
+                seen.interrupted = True
+            raise external  # what rclpy's shutdown makes the executor raise
+
+        def shutdown(self, timeout_sec=None):
+            pass
+
+    class Node:
+
+        def destroy_node(self):
+            seen.destroyed = True
+
+    fake = {
+        'rclpy': {'init': lambda args=None: None, 'try_shutdown': lambda: None,
+                  'ok': lambda: False},
+        'rclpy.executors': {'ExternalShutdownException': external,
+                            'SingleThreadedExecutor': Executor},
+        'rclpy.logging': {'get_logger': lambda name: None},
+    }
+    for name, attrs in fake.items():
+        module = types.ModuleType(name)
+        vars(module).update(attrs)
+        monkeypatch.setitem(sys.modules, name, module)
+    sys.modules['rclpy'].executors = sys.modules['rclpy.executors']
+    sys.modules['rclpy'].logging = sys.modules['rclpy.logging']
+    before = signal.getsignal(signal.SIGINT)
+    assert ra.run_node('fake', Node) == 0
+    assert seen.spun and seen.destroyed
+    assert not seen.interrupted
+    assert signal.getsignal(signal.SIGINT) is before  # restored for the caller
