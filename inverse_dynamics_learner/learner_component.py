@@ -70,6 +70,9 @@ FEEDFORWARD = '/feedforward'
 DIAGNOSTICS = '/learner/diagnostics'
 #: number of recent ticks over which the diagnostics' p50/p99 update times are taken
 TIMING_WINDOW = 1000
+#: /joint_states messages queued at most before they are decoded without waiting for a tick
+#: (bounded memory when nothing ticks; decoding early gives the same estimator contents)
+JS_QUEUE_LIMIT = 256
 
 
 class LearnerComponent:
@@ -177,11 +180,14 @@ class LearnerComponent:
         Take one message of a subscribed topic (the runner's and the node's entry).
 
         A ``/joint_states`` message is queued and decoded with the others at the next tick
-        (:meth:`update`), or earlier when the estimator or the counters are read: the same
-        checks, counts and estimator contents as :meth:`on_joint_state` per message.
+        (:meth:`update`), or earlier when the estimator or the counters are read or
+        ``JS_QUEUE_LIMIT`` messages wait: the same checks, counts and estimator contents as
+        :meth:`on_joint_state` per message.
         """
         if topic == JOINT_STATES:
             self._js_queue.append(msg)
+            if len(self._js_queue) >= JS_QUEUE_LIMIT:
+                self._drain_joint_states()
         elif topic == REFERENCE:
             self.on_reference(msg)
         else:

@@ -37,6 +37,7 @@ the same bytes, the same counters, the same errors.
 import copy
 import logging
 
+from inverse_dynamics_learner import learner_component as lc_module
 from inverse_dynamics_learner import ros_messages as rm
 from inverse_dynamics_learner.acceleration import SampleEstimator
 from inverse_dynamics_learner.learner_component import JOINT_STATES, LearnerComponent
@@ -194,6 +195,21 @@ def test_queued_joint_states_are_counted_when_read_before_a_tick():
     assert comp.diagnostics()['rejected_total'] == 2
     comp.receive(JOINT_STATES, rm.joint_state(3_000_000, NAMES, *rng.normal(size=(3, 3))))
     assert comp.estimator._count == 1  # reading the estimator decodes the queue first
+
+
+def test_joint_state_queue_stays_bounded_without_ticks_and_loses_nothing():
+    rng = np.random.default_rng(6)
+    fast, ref = _component(), _component()
+    count = 5 * lc_module.JS_QUEUE_LIMIT + 7
+    for stamp, q, qd, e in _states(rng, count):
+        msg = rm.joint_state(stamp, NAMES, q, qd, e)
+        fast.receive(JOINT_STATES, msg)
+        ref.on_joint_state(msg)
+        assert len(fast._js_queue) < lc_module.JS_QUEUE_LIMIT  # no tick ever came
+    a, b = fast.estimator, ref.estimator
+    assert a._count == b._count == min(count, b._ring_size)
+    for name in ('_q', '_qd', '_effort', '_stamps'):
+        assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), name
 
 
 def test_a_bad_message_is_logged_once_with_its_reason(caplog):
