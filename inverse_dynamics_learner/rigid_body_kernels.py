@@ -103,6 +103,15 @@ def _cross(a, b, out):  # noqa: ANN001, ANN202
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
+def _act_inv(R, p, src, dst, tmp):  # noqa: ANN001, ANN202
+    """Parent motion src (6,) [lin, ang] in the joint frame: w' = Rᵀw, v' = Rᵀ(v − p × w)."""
+    _cross(p, src[3:], tmp)
+    for k in range(3):
+        dst[3 + k] = R[0, k] * src[3] + R[1, k] * src[4] + R[2, k] * src[5]
+        dst[k] = (R[0, k] * (src[0] - tmp[0]) + R[1, k] * (src[1] - tmp[1])
+                  + R[2, k] * (src[2] - tmp[2]))
+
+
 def _kinematics(parents, Rpl, ppl, axes, grav, q, qd, qdd, Rl, V, A):  # noqa: ANN001, ANN202
     """Joint rotations Rl (nb, 3, 3) (parent → joint frame) and spatial v, a (nb, 6) [lin, ang]."""
     nb = parents.shape[0]
@@ -144,21 +153,8 @@ def _kinematics(parents, Rpl, ppl, axes, grav, q, qd, qdd, Rl, V, A):  # noqa: A
                 A[i, k] = Rl[i, 0, k] * tmp[0] + Rl[i, 1, k] * tmp[1] + Rl[i, 2, k] * tmp[2]
                 A[i, 3 + k] = 0.0
         else:
-            # actInv: w' = Rᵀw, v' = Rᵀ(v − p × w)
-            _cross(pv, V[par, 3:], tmp2)
-            for k in range(3):
-                V[i, 3 + k] = (Rl[i, 0, k] * V[par, 3] + Rl[i, 1, k] * V[par, 4]
-                               + Rl[i, 2, k] * V[par, 5])
-                V[i, k] = (Rl[i, 0, k] * (V[par, 0] - tmp2[0])
-                           + Rl[i, 1, k] * (V[par, 1] - tmp2[1])
-                           + Rl[i, 2, k] * (V[par, 2] - tmp2[2]))
-            _cross(pv, A[par, 3:], tmp2)
-            for k in range(3):
-                A[i, 3 + k] = (Rl[i, 0, k] * A[par, 3] + Rl[i, 1, k] * A[par, 4]
-                               + Rl[i, 2, k] * A[par, 5])
-                A[i, k] = (Rl[i, 0, k] * (A[par, 0] - tmp2[0])
-                           + Rl[i, 1, k] * (A[par, 1] - tmp2[1])
-                           + Rl[i, 2, k] * (A[par, 2] - tmp2[2]))
+            _act_inv(Rl[i], pv, V[par], V[i], tmp2)
+            _act_inv(Rl[i], pv, A[par], A[i], tmp2)
         # + S qd (angular); a += S qdd + v × S qd
         wq0, wq1, wq2 = u[0] * qd[i], u[1] * qd[i], u[2] * qd[i]
         v0, v1, v2 = V[i, 0], V[i, 1], V[i, 2]
@@ -293,6 +289,7 @@ def _regressor(parents, Rpl, ppl, axes, grav, vs, X, Y):  # noqa: ANN001, ANN202
 # helpers inlined into the two entry points (see sogp_kernels._jit_inline: same numbers whether
 # compiled in this process or loaded from numba's cache)
 _cross = _jit_inline(_cross)
+_act_inv = _jit_inline(_act_inv)
 _kinematics = _jit_inline(_kinematics)
 _body_force = _jit_inline(_body_force)
 _force_to_parent = _jit_inline(_force_to_parent)
