@@ -199,10 +199,7 @@ class AdaptiveRigidBodyPrior:
     def compiled(self, value: bool | None) -> None:
         from . import sogp_kernels
 
-        if value is not None and not isinstance(value, bool | np.bool_):
-            raise ValueError(f'compiled must be True, False or None, got {value!r}')
-        if value and not sogp_kernels.AVAILABLE:
-            raise ValueError('compiled=True needs numba, which is not importable here')
+        sogp_kernels.check_compiled(value)
         self._fold()  # pending rows of the reference path go in first
         self._compiled = bool(sogp_kernels.AVAILABLE if value is None else value)
         if self._compiled:

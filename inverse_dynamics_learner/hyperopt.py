@@ -70,6 +70,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 
+from . import sogp_kernels
 from .kernels import Kernel, KERNEL_TYPES, make_kernel
 from .ncg import NonlinearConjugateGradient
 from .nlml import LogNormalPrior, n_log_params, NLMLObjective
@@ -228,8 +229,7 @@ class HyperparameterAdapter:
         compiled: bool | None = None,
     ) -> None:
         """Validate the settings; no evaluation happens before the first :meth:`step`."""
-        if compiled is not None and not isinstance(compiled, bool | np.bool_):
-            raise ValueError(f'compiled must be True, False or None, got {compiled!r}')
+        sogp_kernels.check_compiled(compiled, require_numba=False)  # the NLML checks numba
         #: NLML + gradient in numba (True), numpy (False) or numba if importable (None)
         self.compiled = compiled
         if not isinstance(kernel, Kernel) or kernel.kernel_type not in KERNEL_TYPES:

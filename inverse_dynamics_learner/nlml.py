@@ -162,10 +162,7 @@ class NLMLObjective:
         compiled: bool | None = None,
     ) -> None:
         """Validate and cache the data set; see the class docstring for the arguments."""
-        if compiled is not None and not isinstance(compiled, bool | np.bool_):
-            raise ValueError(f'compiled must be True, False or None, got {compiled!r}')
-        if compiled and not sogp_kernels.AVAILABLE:
-            raise ValueError('compiled=True needs numba, which is not importable here')
+        sogp_kernels.check_compiled(compiled)
         if not isinstance(kernel_type, str) or kernel_type not in KERNEL_TYPES:
             raise ValueError(
                 f'kernel_type must be one of {sorted(KERNEL_TYPES)}, got {kernel_type!r}'

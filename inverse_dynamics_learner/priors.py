@@ -216,8 +216,7 @@ class RigidBodyPrior:
     def compiled(self, value: bool | None) -> None:
         from . import rigid_body_kernels, sogp_kernels
 
-        if value is not None and not isinstance(value, bool | np.bool_):
-            raise ValueError(f'compiled must be True, False or None, got {value!r}')
+        sogp_kernels.check_compiled(value, require_numba=False)  # needs a chain too, below
         chain = rigid_body_kernels.chain_of(self.model) if sogp_kernels.AVAILABLE else None
         if value and chain is None:
             raise ValueError('compiled=True needs numba and a chain of revolute joints')

@@ -170,10 +170,7 @@ class SparseOnlineGPBank:
         check_every: int = 1000,
         compiled: bool | None = None,
     ) -> None:
-        if compiled is not None and not isinstance(compiled, bool | np.bool_):
-            raise ValueError(f'compiled must be True, False or None, got {compiled!r}')
-        if compiled and not sogp_kernels.AVAILABLE:
-            raise ValueError('compiled=True needs numba, which is not importable here')
+        sogp_kernels.check_compiled(compiled)
         if int(n_inputs) != n_inputs or n_inputs < 1:
             raise ValueError(f'n_inputs must be an integer >= 1, got {n_inputs!r}')
         if int(max_basis) != max_basis or max_basis < 1:

@@ -70,6 +70,18 @@ AVAILABLE = numba is not None
 _FAST = {'reassoc', 'contract', 'nsz'}
 
 
+def check_compiled(value: Any, require_numba: bool = True) -> None:
+    """
+    Validate a ``compiled`` argument: True, False or None (= numba if importable).
+
+    Raises ValueError for anything else and, with ``require_numba``, for True without numba.
+    """
+    if value is not None and not isinstance(value, bool | np.bool_):
+        raise ValueError(f'compiled must be True, False or None, got {value!r}')
+    if require_numba and value and not AVAILABLE:
+        raise ValueError('compiled=True needs numba, which is not importable here')
+
+
 def _jit(fn: Any) -> Any:
     """Compile with numba.njit, cached on disk where possible (else silently uncached)."""
     if numba is None:

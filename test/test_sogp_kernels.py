@@ -368,3 +368,13 @@ def test_no_compilation_in_the_default_learner_after_construction():
     assert sum(a.n_evaluations for a in learner._adapters) > 0  # optimiser segments ran
     base(X[:3])
     assert [len(k.signatures) for k in kernels] == before
+
+
+@pytest.mark.parametrize('bad', ['yes', 1, 0.0, [True]])
+def test_compiled_flag_other_than_true_false_none_is_refused(bad):
+    with pytest.raises(ValueError, match='compiled must be True, False or None'):
+        sogp_kernels.check_compiled(bad)
+    with pytest.raises(ValueError, match='compiled must be True, False or None'):
+        SparseOnlineGPBank([make_kernel('ard', 4)], np.array([0.01]), 4, compiled=bad)
+    for ok in (True, False, None, np.bool_(True)):
+        sogp_kernels.check_compiled(ok, require_numba=False)
