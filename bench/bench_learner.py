@@ -99,6 +99,8 @@ def make_stream(n: int, kind: str, seed: int = 0, start: int = 0, truth=None):
 
 #: states per /reference in the batch-predict column (``--reference-points``)
 REFERENCE_POINTS = 10
+TICK_EVERY = 10
+"""Samples per learner tick (samples at 1 kHz; 10 = the default 100 Hz learner)."""
 #: thread CPU time (µs) of the calls timed last by `timed`, per call
 LAST_CPU: list[np.ndarray] = []
 
@@ -139,6 +141,9 @@ def make_learner(which: str, max_basis: int, options: dict):
 
     overrides = world_override_strings('realistic') + [
         f'learner.sogp.max_basis={max_basis}', f'learner.sogp.compiled={bool(compiled)}']
+    if TICK_EVERY == 1:  # learning at 1 kHz: a tick's share of the optimiser and the rebuilds
+        overrides += ['learner.sogp.split_evaluations=true',
+                      'learner.sogp.rebuild_updates_per_tick=2']
     config = load_run_config(None, overrides)
     learner = build_learner(config['learner'], learner_prior(config))
     if getattr(learner.prior, 'adaptive', False):
@@ -164,7 +169,7 @@ def run(which: str, max_basis: int, checkpoints: list[int], reps: int, kind: str
     for cp in checkpoints:
         while i < cp:
             learner.observe(q[i], qd[i], qdd[i], tau[i])
-            if i % 10 == 0:
+            if i % TICK_EVERY == 0:
                 learner.tick()
             i += 1
         obs_args = [(q[j], qd[j], qdd[j], tau[j]) for j in range(i, i + reps)]
@@ -199,10 +204,10 @@ def stream(which: str, max_basis: int, n_samples: int, kind: str, options: dict,
     learner.fit_initial_hyperparameters(q[::4], qd[::4], qdd[::4], tau[::4], max_points=300)
     gc.collect()
     gc.freeze()
-    ticks = np.empty(n_samples // 10 + 1)
-    totals = np.empty(n_samples // 10 + 1)
-    at = np.empty(n_samples // 10 + 1, dtype=np.int64)
-    cpu = np.empty(n_samples // 10 + 1)
+    ticks = np.empty(n_samples // TICK_EVERY + 1)
+    totals = np.empty(n_samples // TICK_EVERY + 1)
+    at = np.empty(n_samples // TICK_EVERY + 1, dtype=np.int64)
+    cpu = np.empty(n_samples // TICK_EVERY + 1)
     k = 0
     clock, cpu_clock = time.perf_counter, time.thread_time_ns
     t_start = time.process_time()
@@ -212,7 +217,7 @@ def stream(which: str, max_basis: int, n_samples: int, kind: str, options: dict,
             t0 = clock()
             c0_ns = cpu_clock()
             learner.observe(q[i], qd[i], qdd[i], tau[i])
-            if (c0 + i) % 10:
+            if (c0 + i) % TICK_EVERY:
                 continue
             learner.predict(q[i], qd[i], qdd[i])
             t2 = clock()
@@ -265,12 +270,18 @@ def main() -> None:
                     help='checkpoints (samples processed); default 1e3 1e4 1e5 (--quick: 1e3 1e4)')
     ap.add_argument('--paths', nargs='*', choices=('compiled', 'numpy'), default=['compiled'],
                     help='SOGP implementations to time in this run (ratio printed for both)')
+    ap.add_argument('--tick-hz', type=int, choices=(100, 1000), default=100,
+                    help='learner tick rate (samples at 1 kHz). 1000: a tick per sample and, for '
+                         'the default learner, learner.sogp.split_evaluations=true and '
+                         'rebuild_updates_per_tick=2 (the same optimiser and rebuild work per '
+                         'second as 20 at 100 Hz)')
     ap.add_argument('--stream', type=int, default=0, metavar='N',
                     help='instead of the table: one learner per --max-basis fed N samples '
                          '(e.g. 1000000), per-tick cost printed per decade of samples')
     args = ap.parse_args()
-    global REFERENCE_POINTS
+    global REFERENCE_POINTS, TICK_EVERY
     REFERENCE_POINTS = args.reference_points
+    TICK_EVERY = 1000 // args.tick_hz
     options = {'replay_size': args.replay_size, 'rebuild_updates_per_tick': args.rebuild_updates,
                'swap_threshold': args.swap_threshold}
     checkpoints = [1_000, 10_000] if args.quick else [1_000, 10_000, 100_000]
@@ -291,7 +302,9 @@ def main() -> None:
     threads = os.environ['OPENBLAS_NUM_THREADS']
     print(f'SogpLearner, 6 joints, ARD kernel, inputs={args.inputs}, '
           f'OPENBLAS_NUM_THREADS={threads}; times in µs '
-          f'(median / p99 over {reps} calls); plain: {options}; default: config')
+          f'(median / p99 over {reps} calls); plain: {options}; default: config; '
+          f'learner ticks at {args.tick_hz} Hz'
+          + (' (split_evaluations, rebuild_updates_per_tick 2)' if args.tick_hz == 1000 else ''))
     print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs')
     k = REFERENCE_POINTS
     cols = ('observe', 'predict mean', 'predict m+std', f'pred {k} m+std', 'tick (1 seg)',

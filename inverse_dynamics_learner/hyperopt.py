@@ -63,7 +63,7 @@ scipy's L-BFGS-B, which handles the bounds exactly (``method="ncg"`` uses the sa
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,7 +73,7 @@ from scipy.optimize import minimize
 from . import sogp_kernels
 from .kernels import Kernel, KERNEL_TYPES, make_kernel
 from .ncg import NonlinearConjugateGradient
-from .nlml import LogNormalPrior, n_log_params, NLMLObjective
+from .nlml import LogNormalPrior, n_log_params, NLMLObjective, run_phases
 
 __all__ = [
     'DEFAULT_AMPLITUDE_RANGE',
@@ -161,11 +161,24 @@ class _Objective:
         self.weight = weight
         self.log_noise_ratio = log_noise_ratio
         self.first_f: float | None = None
+        self._ahead: tuple[np.ndarray, tuple[float, np.ndarray]] | None = None
+        #: calls at another point than the one evaluated ahead (0 unless misused)
+        self.n_ahead_missed = 0
 
     def __call__(self, lp: np.ndarray) -> tuple[float, np.ndarray]:
+        ahead = self._ahead
+        if ahead is not None:
+            self._ahead = None
+            if np.array_equal(ahead[0], lp):  # evaluated ahead, phase by phase
+                return ahead[1]
+            self.n_ahead_missed += 1
+        return run_phases(self.phases(lp))
+
+    def phases(self, lp: np.ndarray) -> Generator[None, None, tuple[float, np.ndarray]]:
+        """Return the call's evaluation as resumable phases (see ``NLMLObjective.phases``)."""
         if not np.isfinite(lp).all():
             return float('inf'), np.full(lp.shape, np.nan)
-        f, g = self.nlml(lp)
+        f, g = yield from self.nlml.phases(lp)
         excess = np.maximum(lp - self.upper, 0.0) - np.maximum(self.lower - lp, 0.0)
         if excess.any():
             f = f + 0.5 * self.weight * float(excess @ excess)
@@ -180,6 +193,10 @@ class _Objective:
         if self.first_f is None:
             self.first_f = f
         return f, g
+
+    def evaluated_ahead(self, lp: np.ndarray, value: tuple[float, np.ndarray]) -> None:
+        """Keep ``value`` = phases(lp)'s result for the next call at exactly ``lp``."""
+        self._ahead = (lp.copy(), value)
 
 
 class HyperparameterAdapter:
@@ -201,7 +218,12 @@ class HyperparameterAdapter:
     weight of the soft walls [100 per log-unit²]; ``min_noise_ratio`` ρ: relative noise floor
     σ_n² ≥ ρ·θ1, a soft wall like the bounds, enforced on the accepted result [0 = none];
     ``compiled``: the NLML + gradient of the ARD kernel in numba (True), numpy (False), numba if
-    importable (None, default), see :class:`~inverse_dynamics_learner.nlml.NLMLObjective`.
+    importable (None, default), see :class:`~inverse_dynamics_learner.nlml.NLMLObjective`;
+    ``split_evaluations`` [False]: spread every NLML evaluation over
+    :data:`~inverse_dynamics_learner.nlml.EVALUATION_PHASES` calls of :meth:`step` (kernel
+    matrix; Cholesky; L⁻¹; K⁻¹ and gradient) and a run's snapshot over one more, so that one
+    call does about a quarter of an evaluation (for tick rates near 1 kHz). The optimiser's
+    path is the same, bit for bit; it only takes more calls.
 
     Counters for diagnostics: ``n_steps``, ``n_evaluations``, ``n_runs``, ``n_accepted``,
     ``n_rejected``, ``last_status``, ``last_improvement`` (objective decrease of the last
@@ -227,8 +249,14 @@ class HyperparameterAdapter:
         bound_penalty: float = 100.0,
         min_noise_ratio: float = 0.0,
         compiled: bool | None = None,
+        split_evaluations: bool = False,
     ) -> None:
         """Validate the settings; no evaluation happens before the first :meth:`step`."""
+        if not isinstance(split_evaluations, bool):
+            raise ValueError(f'split_evaluations must be True or False, got {split_evaluations!r}')
+        #: one NLML evaluation spread over several steps (see the class docstring)
+        self.split_evaluations = split_evaluations
+        self._pending: tuple[np.ndarray, Generator[None, None, Any]] | None = None
         sogp_kernels.check_compiled(compiled, require_numba=False)  # the NLML checks numba
         #: NLML + gradient in numba (True), numpy (False) or numba if importable (None)
         self.compiled = compiled
@@ -353,6 +381,9 @@ class HyperparameterAdapter:
         self._abort()
 
     def _abort(self) -> None:
+        if self._pending is not None:
+            self._pending[1].close()
+            self._pending = None
         self._ncg = None
         self._objective = None
         self._verify_x = None
@@ -361,31 +392,66 @@ class HyperparameterAdapter:
     # ------------------------------------------------------------------ driving
     def step(self) -> np.ndarray | None:
         """
-        Run one segment (≤ 1 NLML evaluation).
+        Run one segment (≤ 1 NLML evaluation; with ``split_evaluations`` one phase of one).
 
         Returns the new log-parameters (P+1,) when a run finishes and its result is accepted,
         else None. Raises ValueError (state unchanged) if ``buffer()`` returns malformed data.
         """
-        if self._verify_x is not None:
-            out = self._step_verify()
-        elif self._ncg is None:
-            out = self._start_run()
-        else:
-            ncg = self._ncg
-            before = ncg.n_evaluations
-            ncg.step()
-            self.n_evaluations += ncg.n_evaluations - before
-            out = self._conclude() if ncg.finished else None
+        out = self._step_split() if self.split_evaluations else self._segment()
         self.n_steps += 1
         return out
 
-    def _start_run(self) -> np.ndarray | None:
+    def _segment(self) -> np.ndarray | None:
+        """Run the next segment, with its one evaluation (answered ahead when split)."""
+        if self._verify_x is not None:
+            return self._step_verify()
+        if self._ncg is None:
+            return self._start_run()
+        ncg = self._ncg
+        before = ncg.n_evaluations
+        ncg.step()
+        self.n_evaluations += ncg.n_evaluations - before
+        return self._conclude() if ncg.finished else None
+
+    def _step_split(self) -> np.ndarray | None:
+        """
+        One phase: a run's snapshot, or one phase of the next segment's evaluation.
+
+        The segment's point is known before it runs (``pending_point``; the clipped point to
+        verify), so it is evaluated ahead phase by phase; the call that runs the last phase
+        also runs the segment, whose evaluation is then answered from that result.
+        """
+        if self._pending is None:
+            if self._verify_x is None and self._ncg is None:
+                self._open_run()  # this call's work: the snapshot (or waiting for data)
+                return None
+            x = (self._verify_x.copy() if self._verify_x is not None
+                 else self._ncg.pending_point())
+            if x is None:  # this segment evaluates nothing
+                return self._segment()
+            assert self._objective is not None
+            self._pending = (x, self._objective.phases(x))
+        x, phases = self._pending
+        try:
+            next(phases)
+        except StopIteration as stop:
+            self._pending = None
+            assert self._objective is not None
+            self._objective.evaluated_ahead(x, stop.value)
+            return self._segment()
+        except BaseException:
+            self._pending = None
+            raise
+        return None
+
+    def _open_run(self) -> bool:
+        """Take the snapshot and set up a run at the current point (False: too few rows)."""
         X, y = self._buffer()
         X, y = _check_data(X, y, self._kernel.d, 'buffer()')
         self.last_buffer_size = X.shape[0]
         if X.shape[0] < self.min_buffer:
             self._phase = 'waiting_for_data'
-            return None
+            return False
         objective = _Objective(
             X,
             y,
@@ -397,12 +463,23 @@ class HyperparameterAdapter:
             self._log_noise_ratio,
             self.compiled,
         )
-        ncg = NonlinearConjugateGradient(objective, self._log_params, **self._ncg_kwargs)
-        ncg.step()  # initialise: the one evaluation of this step (objective at the start)
-        self.n_evaluations += ncg.n_evaluations
+        self._ncg = NonlinearConjugateGradient(objective, self._log_params, **self._ncg_kwargs)
         self._objective = objective
-        self._ncg = ncg
         self.n_runs += 1
+        return True
+
+    def _start_run(self) -> np.ndarray | None:
+        if not self._open_run():
+            return None
+        ncg = self._ncg
+        assert ncg is not None
+        try:
+            ncg.step()  # initialise: the one evaluation of this step (objective at the start)
+        except BaseException:
+            self._abort()
+            self.n_runs -= 1
+            raise
+        self.n_evaluations += ncg.n_evaluations
         return self._conclude() if ncg.finished else None
 
     def _conclude(self) -> np.ndarray | None:

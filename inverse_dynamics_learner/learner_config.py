@@ -140,6 +140,10 @@ LEARNER_SCHEMA = ParamSchema(
         ParamSpec('sogp.rebuild_updates_per_tick', int, 20, 'updates',
                   'SOGP updates per tick spent on a pending rebuild (the old model serves until '
                   'it is done)', '[1, 1000000]'),
+        ParamSpec('sogp.split_evaluations', bool, False, '',
+                  "spread each of the hyperparameter optimiser's NLML evaluations over 4 ticks "
+                  "and a run's snapshot over 1 (same optimiser path, more ticks): bounds a "
+                  'tick for learning at ~1 kHz'),
         ParamSpec('sogp.swap_threshold', float, 0.1, 'log units',
                   "install new hyperparameters only if one differs from the model's by more "
                   'than this in log space', '>=0'),
@@ -248,6 +252,7 @@ def build_learner(
             replay_size=params['sogp.replay_size'],
             rebuild_updates_per_tick=params['sogp.rebuild_updates_per_tick'],
             swap_threshold=params['sogp.swap_threshold'],
+            adapter_options={'split_evaluations': params['sogp.split_evaluations']},
             compiled=None if params['sogp.compiled'] else False,
             blas_threads=params['sogp.blas_threads'],
             stuck_velocity=params['sogp.stuck_velocity'],

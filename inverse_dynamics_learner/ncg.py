@@ -302,6 +302,27 @@ class NonlinearConjugateGradient:
         self.n_steps += 1
         return phase
 
+    def pending_point(self) -> np.ndarray | None:
+        """
+        Return the point (n,) at which the next :meth:`step` calls ``fun_grad``, else None.
+
+        None when the next segment evaluates nothing (the first line-search pass, an update at a
+        point whose gradient is known, a finished run). The point is computed exactly as the
+        step computes it (same bits), so a caller can evaluate it ahead, e.g. spread over
+        several control ticks, and answer the step's call from a cache. No state changes.
+        """
+        phase = self._phase
+        if phase == 'initialise':
+            return self._x.copy()
+        if phase == 'line_search_start':
+            _, sigma = self._probe()
+            return self._x + sigma * self._d
+        if phase == 'line_search':
+            return None if self._j == 0 else self._x.copy()
+        if phase == 'update':
+            return None if self._x_evaluated else self._x.copy()
+        return None
+
     # ------------------------------------------------------------------ internals
     def _evaluate(self, x: np.ndarray) -> tuple[float, np.ndarray, bool]:
         """Call fun_grad once; return (f, g, finite) and track the best point."""
@@ -352,13 +373,18 @@ class NonlinearConjugateGradient:
         else:
             self._phase = 'line_search_start'
 
-    def _step_line_search_start(self) -> None:
-        # Lines 3–5: j ← 0, η_prev ← f'(x + σ0 d)ᵀd (Shewchuk: α ← −σ0).
-        d = self._d
-        d_norm = float(np.linalg.norm(d))
+    def _probe(self) -> tuple[float, float]:
+        """Return (‖d‖, σ) of the line search's secant probe x + σd."""
+        d_norm = float(np.linalg.norm(self._d))
         sigma = self.sigma0 / d_norm if self.sigma0_is_distance else self.sigma0
         if sigma * d_norm > self._radius:
             sigma = self._radius / d_norm
+        return d_norm, sigma
+
+    def _step_line_search_start(self) -> None:
+        # Lines 3–5: j ← 0, η_prev ← f'(x + σ0 d)ᵀd (Shewchuk: α ← −σ0).
+        d = self._d
+        d_norm, sigma = self._probe()
         f_s, g_s, finite = self._evaluate(self._x + sigma * d)
         # commit the state only after the evaluation succeeded
         self._j = 0

@@ -58,6 +58,7 @@ not identify them (e.g. the noise on a small buffer).
 
 from __future__ import annotations
 
+from collections.abc import Generator
 from typing import Any
 
 import numpy as np
@@ -67,6 +68,7 @@ from . import sogp_kernels
 from .kernels import _sq_dists_unchecked, KERNEL_TYPES
 
 __all__ = [
+    'EVALUATION_PHASES',
     'JITTER_LEVELS',
     'LogNormalPrior',
     'NLMLObjective',
@@ -77,6 +79,9 @@ __all__ = [
 
 JITTER_LEVELS: tuple[float, ...] = (0.0, 1e-10, 1e-8, 1e-6)
 """Relative diagonal jitters (× mean diag of K) tried in turn by the Cholesky factorisation."""
+
+EVALUATION_PHASES = 4
+"""Phases of one evaluation in :meth:`NLMLObjective.phases` (and ``next()`` calls it takes)."""
 
 _LOG_2PI = float(np.log(2.0 * np.pi))
 
@@ -233,10 +238,24 @@ class NLMLObjective:
 
     def __call__(self, log_params: Any) -> tuple[float, np.ndarray]:
         """Return (NLML [+ prior], gradient (P+1,)) at ``log_params`` (P+1,)."""
+        return run_phases(self.phases(log_params))
+
+    def phases(self, log_params: Any) -> Generator[None, None, tuple[float, np.ndarray]]:
+        """
+        Return the same evaluation as a call, cut into :data:`EVALUATION_PHASES` phases.
+
+        A generator: each ``next()`` runs one phase (kernel matrix; Cholesky, α and NLML;
+        triangular inverse L⁻¹; K⁻¹ = L⁻ᵀL⁻¹ and the gradient) and the last one returns
+        (NLML [+ prior], gradient (P+1,)) as ``StopIteration.value`` (:func:`run_phases` runs
+        all of them). The arithmetic is the call's, operation for operation, so the results are
+        the same bits. ``log_params`` is checked (ValueError) when the first phase runs. The
+        data and the work arrays are the objective's: do not interleave two evaluations of one
+        objective.
+        """
         lp = self._check(log_params)
         self.n_evaluations += 1
         try:
-            f, g = self._evaluate(lp)
+            f, g = yield from self._evaluate(lp)
         except NotPositiveDefiniteError:
             if self.raise_on_failure:
                 raise
@@ -247,7 +266,7 @@ class NLMLObjective:
             g = g + gp
         return f, g
 
-    def _evaluate(self, lp: np.ndarray) -> tuple[float, np.ndarray]:
+    def _evaluate(self, lp: np.ndarray) -> Generator[None, None, tuple[float, np.ndarray]]:
         with np.errstate(over='ignore', under='ignore', invalid='ignore'):
             theta = np.exp(lp)
         theta1 = float(theta[0])
@@ -259,7 +278,7 @@ class NLMLObjective:
         n = self.n
         diag = slice(None, None, n + 1)
         if self.compiled:
-            return self._evaluate_compiled(theta, theta1, noise, diag)
+            return (yield from self._evaluate_compiled(theta, theta1, noise, diag))
         if self.kernel_type == 'se':
             S = self._D * (-theta[1])
         else:
@@ -274,10 +293,15 @@ class NLMLObjective:
             S.flat[diag] = 0.0
         Kf = np.exp(S, out=S)
         Kf *= theta1
-        alpha, Kinv, logdet_half = self._factor(Kf, noise, theta1, diag)
+        yield  # phase 1 done: K_f
+        L, alpha, logdet_half = self._cholesky(Kf, noise, theta1, diag)
+        f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * n * _LOG_2PI
+        yield  # phase 2 done: Cholesky, α, NLML
+        Linv = _triangular_inverse(L)
+        yield  # phase 3 done: L⁻¹
+        Kinv = _inverse_from_triangular_inverse(Linv)
         M = Kinv + Kinv.T
         M.flat[diag] *= 0.5
-        f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * n * _LOG_2PI
         # W = K⁻¹ − ααᵀ; M = W∘K_f; all trace terms are sums over M.
         M -= np.outer(alpha, alpha)
         tr_w = float(M.trace())
@@ -299,24 +323,20 @@ class NLMLObjective:
             )
         return f, g
 
-    def _factor(self, Kf: np.ndarray, noise: float, theta1: float,
-                diag: slice) -> tuple[np.ndarray, np.ndarray, float]:
+    def _cholesky(self, Kf: np.ndarray, noise: float, theta1: float,
+                  diag: slice) -> tuple[np.ndarray, np.ndarray, float]:
         """
-        Factor K = K_f + σ_n² I (K_f unchanged); return α = K⁻¹y (n,), K⁻¹ (n, n), ½ log|K|.
+        Factor K = K_f + σ_n² I (K_f unchanged); return L (n, n), α = K⁻¹y (n,), ½ log|K|.
 
-        K⁻¹ (n, n) holds only its lower triangle (dpotri; the upper stays 0 after dpotrf).
         Records the jitter the Cholesky needed in ``last_jitter``.
         """
         L, jitter = _cholesky_with_jitter(Kf, noise, theta1 + noise)
         self.last_jitter = jitter
         alpha, _ = lapack.dpotrs(L, self._y, lower=1)
-        Kinv, info = lapack.dpotri(L, lower=1)
-        if info != 0:
-            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
-        return alpha, Kinv, float(np.log(L.flat[diag]).sum())
+        return L, alpha, float(np.log(L.flat[diag]).sum())
 
     def _evaluate_compiled(self, theta: np.ndarray, theta1: float, noise: float,
-                           diag: slice) -> tuple[float, np.ndarray]:
+                           diag: slice) -> Generator[None, None, tuple[float, np.ndarray]]:
         """ARD `_evaluate` with K_f and the gradient sums in numba (same maths)."""
         t2 = theta[1:-1]
         Kf = self._Kf
@@ -324,8 +344,13 @@ class NLMLObjective:
         sogp_kernels.ard_neg_sq_dists(self._Xc, t2, e)
         np.exp(e, out=e)
         sogp_kernels.ard_fill_kernel(e, theta1, Kf)
-        alpha, Kinv, logdet_half = self._factor(Kf, noise, theta1, diag)
+        yield  # phase 1 done: K_f
+        L, alpha, logdet_half = self._cholesky(Kf, noise, theta1, diag)
         f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * self.n * _LOG_2PI
+        yield  # phase 2 done: Cholesky, α, NLML
+        Linv = _triangular_inverse(L)
+        yield  # phase 3 done: L⁻¹
+        Kinv = _inverse_from_triangular_inverse(Linv)
         g = np.empty(self.n_params)
         sogp_kernels.ard_nlml_gradient(Kinv, alpha, Kf, self._Xc, t2, noise, g)
         if not (np.isfinite(f) and np.isfinite(g).all()):
@@ -333,6 +358,36 @@ class NLMLObjective:
                 'NLML or its gradient is not finite (ill-conditioned K)'
             )
         return f, g
+
+
+def run_phases(phases: Generator[None, None, Any]) -> Any:
+    """Run a phased evaluation (a generator, e.g. :meth:`NLMLObjective.phases`) to its end."""
+    while True:
+        try:
+            next(phases)
+        except StopIteration as stop:
+            return stop.value
+
+
+def _triangular_inverse(L: np.ndarray) -> np.ndarray:
+    """
+    Return L⁻¹ (n, n) of a lower Cholesky factor (LAPACK dtrtri; the upper triangle stays 0).
+
+    dtrtri followed by dlauum is exactly LAPACK's dpotri (which calls the two in turn), so the
+    K⁻¹ of the two phases is dpotri's, bit for bit.
+    """
+    Linv, info = lapack.dtrtri(L, lower=1)
+    if info != 0:
+        raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
+    return Linv
+
+
+def _inverse_from_triangular_inverse(Linv: np.ndarray) -> np.ndarray:
+    """Return K⁻¹ = L⁻ᵀL⁻¹ (n, n) from L⁻¹, lower triangle only (LAPACK dlauum), as dpotri."""
+    Kinv, info = lapack.dlauum(Linv, lower=1)
+    if info != 0:
+        raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
+    return Kinv
 
 
 def _cholesky_with_jitter(

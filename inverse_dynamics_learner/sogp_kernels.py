@@ -531,7 +531,7 @@ def warm_up() -> None:
     ard_neg_sq_dists(X, w[0], e)
     ard_fill_kernel(e, 1.0, Kf)
     ard_nlml_gradient(Kf, Y[:, 0].copy(), Kf, X, w[0], 0.1, np.zeros(d + 2))
-    # K⁻¹ as the NLML passes it: LAPACK dpotri's output is Fortran-ordered (a signature of its
+    # K⁻¹ as the NLML passes it: LAPACK dlauum's output is Fortran-ordered (a signature of its
     # own; compiled on first use it stalled the ROS graph's plant thread for ~1 s)
     ard_nlml_gradient(np.asfortranarray(Kf), Y[:, 0].copy(), Kf, X, w[0], 0.1, np.zeros(d + 2))
     _WARM = True

@@ -31,6 +31,7 @@
 
 from __future__ import annotations
 
+from inverse_dynamics_learner import sogp_kernels
 from inverse_dynamics_learner.hyperopt import (
     batch_fit,
     default_log_bounds,
@@ -94,25 +95,97 @@ def test_adaptation_lowers_objective_and_test_error(kernel_type: str) -> None:
         assert np.argmax(adapter.kernel.length_scales) == 3
 
 
-def test_at_most_one_nlml_evaluation_per_step(monkeypatch) -> None:
-    calls = {'n': 0}
-    original = nlml_module.NLMLObjective.__call__
+def _count_phases(monkeypatch) -> dict[str, int]:
+    """Count NLML evaluations ('evaluations') and the phases run of them ('phases')."""
+    calls = {'evaluations': 0, 'phases': 0}
+    original = nlml_module.NLMLObjective.phases
 
     def counting(self, log_params):
-        calls['n'] += 1
-        return original(self, log_params)
+        calls['evaluations'] += 1
+        inner = original(self, log_params)
+        while True:
+            calls['phases'] += 1
+            try:
+                next(inner)
+            except StopIteration as stop:
+                return stop.value
+            yield
 
-    monkeypatch.setattr(nlml_module.NLMLObjective, '__call__', counting)
+    monkeypatch.setattr(nlml_module.NLMLObjective, 'phases', counting)
+    return calls
+
+
+def test_at_most_one_nlml_evaluation_per_step(monkeypatch) -> None:
+    calls = _count_phases(monkeypatch)
     X, y = _data(40, seed=2)
     adapter = HyperparameterAdapter(make_kernel('ard', 4, **POOR_GUESS), 0.0, lambda: (X, y))
     phases = set()
     for _ in range(400):
-        before = calls['n']
+        before = calls['evaluations']
         phases.add(adapter.phase)
         adapter.step()
-        assert calls['n'] - before <= 1
-    assert calls['n'] == adapter.n_evaluations > 100
+        assert calls['evaluations'] - before <= 1
+    assert calls['evaluations'] == adapter.n_evaluations > 100
+    assert calls['phases'] == nlml_module.EVALUATION_PHASES * calls['evaluations']
     assert {'start_run', 'line_search_start', 'line_search', 'update'} <= phases
+
+
+@pytest.mark.parametrize('kernel_type,compiled', [('ard', True), ('ard', False), ('se', None)])
+def test_split_evaluations_take_the_same_path_one_phase_per_step(
+        monkeypatch, kernel_type: str, compiled: bool | None) -> None:
+    # The split adapter evaluates each segment's point ahead, one phase per step: the same
+    # points, values and accepted parameters as the unsplit one (bit for bit), in more steps.
+    if compiled and not sogp_kernels.AVAILABLE:
+        pytest.skip('numba not installed')
+    calls = _count_phases(monkeypatch)
+    X, y = _data(40, seed=3)
+    kernel = make_kernel(kernel_type, 4, **POOR_GUESS)
+
+    def run(split: bool, steps: int):
+        adapter = HyperparameterAdapter(kernel, 0.0, lambda: (X, y), compiled=compiled,
+                                        split_evaluations=split, max_iter=4)
+        accepted, per_step = [], []
+        while len(accepted) < 3 and adapter.n_steps < steps:
+            before = dict(calls)
+            new = adapter.step()
+            per_step.append((calls['evaluations'] - before['evaluations'],
+                             calls['phases'] - before['phases']))
+            if new is not None:
+                accepted.append(new)
+        return adapter, accepted, np.array(per_step)
+
+    plain, accepted_plain, _ = run(False, 2000)
+    split, accepted_split, per_step = run(True, 20000)
+    assert len(accepted_plain) == 3 and len(accepted_split) == 3
+    for a, b in zip(accepted_plain, accepted_split, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert split.n_evaluations == plain.n_evaluations
+    assert split.last_objective == plain.last_objective
+    assert per_step[:, 1].max() == 1  # never more than one phase in a step
+    assert per_step[:, 0].sum() == split.n_evaluations  # every evaluation was run ahead
+    # the segments' evaluations were all answered from the phases run ahead
+    assert split._objective is None or split._objective.n_ahead_missed == 0
+    assert split.n_steps > 3 * plain.n_steps
+
+
+def test_split_evaluation_is_dropped_by_set_log_params() -> None:
+    X, y = _data(30, seed=4)
+    adapter = HyperparameterAdapter(make_kernel('ard', 4), 0.0, lambda: (X, y),
+                                    split_evaluations=True)
+    adapter.step()  # snapshot
+    adapter.step()  # first phase of the first evaluation
+    assert adapter._pending is not None
+    adapter.set_log_params(adapter.log_params + 0.1)
+    assert adapter._pending is None and adapter.phase == 'start_run'
+    for _ in range(40):  # runs again from the new point
+        adapter.step()
+    assert adapter.n_evaluations >= 5
+
+
+def test_split_evaluations_must_be_a_bool() -> None:
+    with pytest.raises(ValueError, match='split_evaluations must be True or False'):
+        HyperparameterAdapter(make_kernel('ard', 4), 0.0, lambda: (None, None),
+                              split_evaluations=1)
 
 
 def test_snapshot_is_taken_once_per_run_and_stays_fixed() -> None:

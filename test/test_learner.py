@@ -163,6 +163,53 @@ def test_round_robin_tick_advances_one_joint_per_tick():
     assert [a.n_steps for a in learner._adapters] == [1, 1]
 
 
+def test_split_evaluations_bound_a_tick_to_one_nlml_phase_and_still_adapt(monkeypatch):
+    # learning at 1 kHz: a tick per sample, each tick at most one phase of one NLML evaluation
+    import inverse_dynamics_learner.nlml as nlml_module
+
+    original = nlml_module.NLMLObjective.phases
+    count = {'phases': 0}
+
+    def counting(self, log_params):
+        inner = original(self, log_params)
+        while True:
+            count['phases'] += 1
+            try:
+                next(inner)
+            except StopIteration as stop:
+                return stop.value
+            yield
+
+    monkeypatch.setattr(nlml_module.NLMLObjective, 'phases', counting)
+    (Q, QD, QDD, T), test = _data(1500, seed=5)
+    options = {'length_scale': 5.0, 'amplitude': 0.01, 'noise': 1.0, 'replay_size': 0}
+    split = SogpLearner(N_J, _prior, adapter_options={'split_evaluations': True}, **options)
+    fixed = SogpLearner(N_J, _prior, adapt_hyperparameters=False, **options)
+    per_tick = []
+    for i in range(len(T)):
+        split.observe(Q[i], QD[i], QDD[i], T[i])
+        fixed.observe(Q[i], QD[i], QDD[i], T[i])
+        before = count['phases']
+        split.tick()
+        per_tick.append(count['phases'] - before)
+    assert max(per_tick) == 1
+    assert sum(per_tick) >= 4 * sum(a.n_evaluations for a in split._adapters)
+    assert all(a.n_accepted >= 1 for a in split._adapters)
+    assert all(a._objective is None or a._objective.n_ahead_missed == 0
+               for a in split._adapters)
+    assert _rmse(split, test) < 0.5 * _rmse(fixed, test)
+
+
+def test_split_evaluations_from_the_config():
+    from inverse_dynamics_learner.learner_config import build_learner, LEARNER_SCHEMA
+
+    prior = ZeroPrior(6)
+    for flag in (False, True):
+        params = dict(LEARNER_SCHEMA.defaults(), **{'sogp.split_evaluations': flag})
+        learner = build_learner(params, prior)
+        assert [a.split_evaluations for a in learner._adapters] == [flag] * 6
+
+
 def test_fit_initial_hyperparameters_from_babbling():
     (Q, QD, QDD, T), test = _data(2000, seed=2)
     fitted = SogpLearner(N_J, _prior, adapt_hyperparameters=False, length_scale=0.05,
