@@ -208,11 +208,12 @@ def make_node(rclpy_node: Any, qos_sensor: Any, srv: Any, set_result: Any,
             return response
 
         def _save_model(self, request: Any, response: Any) -> Any:
-            from inverse_dynamics_learner.model_io import save_learner
+            from inverse_dynamics_learner.model_io import model_snapshot, write_model
 
             try:
-                with self.lock:
-                    path = save_learner(self.component.learner, self.params['save_path'])
+                with self.lock:  # copies only: the plant thread of `graph` waits for this lock
+                    arrays = model_snapshot(self.component.learner)
+                path = write_model(arrays, self.params['save_path'])  # the disk, unlocked
                 response.success, response.message = True, str(Path(path).resolve())
             except (OSError, ValueError) as err:
                 response.success, response.message = False, f'not saved: {err}'

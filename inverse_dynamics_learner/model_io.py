@@ -71,9 +71,19 @@ READABLE_VERSIONS = (1, 2)
 
 def save_learner(learner: SogpLearner, path: str | os.PathLike[str]) -> Path:
     """Write ``learner`` to ``path`` (.npz) atomically; returns the path written."""
+    return write_model(model_snapshot(learner), path)
+
+
+def model_snapshot(learner: SogpLearner) -> dict[str, np.ndarray]:
+    """
+    Return the arrays of ``learner``'s model file (copies, with ``metadata``), not written yet.
+
+    The fast part of :func:`save_learner`: a node that shares the learner with a control loop
+    takes the snapshot under its lock and writes it with :func:`write_model` outside, so that
+    the disk never stalls the loop.
+    """
     if not isinstance(learner, SogpLearner):
         raise ValueError(f'learner must be a SogpLearner, got {type(learner).__name__}')
-    path = Path(path)
     meta = {
         'format': FORMAT_NAME,
         'format_version': FORMAT_VERSION,
@@ -85,6 +95,12 @@ def save_learner(learner: SogpLearner, path: str | os.PathLike[str]) -> Path:
     for name, a in arrays.items():
         if a.dtype == object:
             raise ValueError(f'internal error: array {name!r} would need pickle')
+    return arrays
+
+
+def write_model(arrays: dict[str, np.ndarray], path: str | os.PathLike[str]) -> Path:
+    """Write a :func:`model_snapshot` to ``path`` (.npz) atomically; returns the path written."""
+    path = Path(path)
     directory = path.parent if str(path.parent) else Path('.')
     fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=directory)
     try:

@@ -620,6 +620,32 @@ def test_save_model_service_writes_a_model_that_loads_and_predicts_the_same(ros,
     assert path.read_bytes() == before
 
 
+def test_save_model_writes_the_file_outside_the_lock_the_control_loop_waits_for(
+        ros, tmp_path, monkeypatch):
+    # In `graph` the plant thread takes node.lock for every tick: the snapshot (copies) is
+    # taken under it, the slow part (compress, fsync) runs without it, and a tick that runs
+    # while the file is being written does not change what is written.
+    node = make_learner(tmp_path)
+    k, _ = drive(node, 30)
+    seen = {}
+    original = model_io.write_model
+
+    def writing(arrays, path):
+        seen['locked'] = node.lock.locked()
+        drive(node, 5, k0=k)  # the loop goes on during the write
+        return original(arrays, path)
+
+    monkeypatch.setattr(model_io, 'write_model', writing)
+    expected = model_io.model_snapshot(node.component.learner)
+    assert node.call('/learner/save_model', SRV.Trigger.Request()).success
+    assert seen == {'locked': False}
+    with np.load(tmp_path / 'model.npz', allow_pickle=False) as z:
+        assert sorted(z.files) == sorted(expected)
+        for name in z.files:
+            assert np.array_equal(z[name], expected[name]), name
+    assert node.component.learner.n_observed > int(expected['gp_counters'][0])
+
+
 def test_set_learning_and_reset_services(ros, tmp_path):
     # without the std guard: the random probes are far from the 25 samples, where the guard
     # (rightly) leaves the prior alone and nothing learned would show
