@@ -50,8 +50,11 @@ path in the same run and prints the ratio of their obs+pred+tick medians.  The l
 the thread CPU time of observe + predict + tick (p50/p99/max), which excludes the time slices
 lost to other processes on a shared machine.  ``--stream N`` instead feeds one learner N
 samples (1 kHz observe, 100 Hz predict + tick) and prints the per-tick cost per decade of
-samples (flat in N).  Run: ``python bench/bench_learner.py [--quick] [--inputs random]
-[--learners default plain] [--samples 1000 1000000] [--stream 1000000]``.
+samples (flat in N).  ``--tick-hz 1000`` ticks the learner at every sample (learning at
+1 kHz) with the default learner's optimiser evaluations split over ticks
+(``learner.sogp.split_evaluations``) and 2 rebuild updates per tick (the same rebuild work per
+second as 20 at 100 Hz).  Run: ``python bench/bench_learner.py [--quick] [--inputs random]
+[--learners default plain] [--samples 1000 1000000] [--stream 1000000] [--tick-hz 1000]``.
 """
 
 from __future__ import annotations
