@@ -69,6 +69,7 @@ import logging
 from typing import Any
 
 import numpy as np
+from scipy.linalg import lapack
 
 from . import sogp_kernels
 
@@ -78,8 +79,14 @@ _LOG = logging.getLogger(__name__)
 _VAR_FLOOR = 1e-12
 #: a predictive variance or novelty below −_NEG_TOL·k(x, x) means C or Q lost definiteness.
 _NEG_TOL = 1e-6
-#: relative eigenvalue tolerance of the periodic definiteness check.
+#: eigenvalue tolerance of the periodic definiteness check, relative to ‖Q‖_F.
 _EIG_TOL = 1e-7
+
+
+def _cholesky_ok(A: np.ndarray) -> bool:
+    """Return True if the symmetric A (m, m) has a Cholesky factor (is numerically ≻ 0)."""
+    _, info = lapack.dpotrf(A, lower=1, clean=0)
+    return info == 0
 
 
 def kernel_weights(kernel: Any, n_inputs: int) -> tuple[float, np.ndarray]:
@@ -144,7 +151,7 @@ class SparseOnlineGPBank:
         a BV whose novelty w.r.t. the other BVs, 1/Q_ii, drops below duplicate_tolerance·k(x,x) is
         removed (geometric score); bounds the condition number of the BV Gram matrix.
     check_every:
-        each output's C and Q are symmetrised and their definiteness checked by eigenvalues once
+        each output's C and Q are symmetrised and their definiteness checked (Cholesky) once
         per this many observations (one output at a time, every check_every/n observations, to
         bound the cost of a call); on failure the output is repaired keeping its mean (Q
         recomputed as K_BV⁻¹, C projected onto its valid set; ``_repair_one``) or, if K_BV is not
@@ -421,7 +428,8 @@ class SparseOnlineGPBank:
         Symmetrise C and Q and check definiteness; rebuild broken outputs. True if all fine.
 
         Checks Q ≻ 0 (inverse Gram), −C ⪰ 0 and Q + C ⪰ 0 (the BV posterior covariance
-        K(Q + C)K ⪰ 0) up to a relative eigenvalue tolerance.
+        K(Q + C)K ⪰ 0) up to an eigenvalue tolerance relative to ‖Q‖_F (Cholesky factorisations
+        of Q, tol·I − C and Q + C + tol·I).
         """
         ok = [self._check_one(j) for j in range(self.n_outputs)]  # check every output
         return all(ok)
@@ -436,15 +444,16 @@ class SparseOnlineGPBank:
         if idx.size:
             Qa = self._Q[j][np.ix_(idx, idx)]
             Ca = self._C[j][np.ix_(idx, idx)]
-            eq = np.linalg.eigvalsh(Qa)
-            scale = max(abs(eq[-1]), abs(eq[0]), 1e-300)
-            tol = _EIG_TOL * scale
+            # Cholesky factorisations, not eigenvalues: ≈ 1/10 of the cost (at M = 200 three
+            # eigvalsh made one observe in 166 take ≈ 5 ms); tolerance relative to ‖Q‖_F ≥ λmax
+            tol = _EIG_TOL * max(float(np.linalg.norm(Qa)), 1e-300)
+            shift = tol * np.eye(idx.size)
             reason = None
-            if eq[0] <= 0.0:
-                reason = f'Q not positive definite (min eigenvalue {eq[0]:.3g})'
-            elif np.linalg.eigvalsh(-Ca)[0] < -tol:
+            if not _cholesky_ok(Qa):
+                reason = 'Q not positive definite (Cholesky failed)'
+            elif not _cholesky_ok(shift - Ca):
                 reason = 'C not negative semi-definite'
-            elif np.linalg.eigvalsh(Qa + Ca)[0] < -tol:
+            elif not _cholesky_ok(Qa + Ca + shift):
                 reason = 'Q + C not positive semi-definite'
             if reason is not None:
                 ok = False

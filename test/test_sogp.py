@@ -284,6 +284,32 @@ def test_loss_of_definiteness_is_logged_and_repaired(caplog):
     assert gp.check_health()
 
 
+@pytest.mark.parametrize('delta,flagged', [(10.0, True), (0.1, False)])
+def test_definiteness_check_flags_an_eigenvalue_beyond_its_tolerance(caplog, delta, flagged):
+    # C built in Q's eigenbasis with one eigenvalue +delta·tol (−C has −delta·tol): the check
+    # (Cholesky factorisations) must agree with the eigenvalues, on both sides of the tolerance
+    rng = np.random.default_rng(5)
+    d = 3
+    kern, _, _ = _ard(d, rng, 0.2, 0.5)
+    gp = SparseOnlineGP(kern, 0.05, d, max_basis=10, tolerance=0.0, duplicate_tolerance=0.0)
+    X = rng.uniform(-2, 2, (8, d))
+    for i in range(8):
+        gp.observe(X[i], float(np.sin(X[i]).sum()))
+    idx = np.flatnonzero(gp._active[0])
+    Qa = 0.5 * (gp._Q[0][np.ix_(idx, idx)] + gp._Q[0][np.ix_(idx, idx)].T)
+    q, V = np.linalg.eigh(Qa)
+    tol = 1e-7 * np.linalg.norm(Qa)
+    c = -0.5 * q
+    c[0] = delta * tol
+    C = (V * c) @ V.T
+    gp._C[0][np.ix_(idx, idx)] = 0.5 * (C + C.T)
+    assert np.linalg.eigvalsh(-gp._C[0][np.ix_(idx, idx)])[0] == pytest.approx(-delta * tol,
+                                                                               rel=1e-3)
+    with caplog.at_level(logging.WARNING, logger='inverse_dynamics_learner.sogp'):
+        assert gp.check_health() is not flagged
+    assert ('C not negative semi-definite' in caplog.text) is flagged
+
+
 def _state(gp):
     return {k: v.copy() for k, v in gp.state_arrays().items()}
 
