@@ -175,7 +175,7 @@ class _Objective:
         return run_phases(self.phases(lp))
 
     def phases(self, lp: np.ndarray) -> Generator[None, None, tuple[float, np.ndarray]]:
-        """Return the call's evaluation as resumable phases (see ``NLMLObjective.phases``)."""
+        """Return the call's evaluation as a generator of resumable phases, as the NLML's."""
         if not np.isfinite(lp).all():
             return float('inf'), np.full(lp.shape, np.nan)
         f, g = yield from self.nlml.phases(lp)
