@@ -210,6 +210,8 @@ class AdaptiveRigidBodyPrior:
             self._rbk, self._fold_kernel = rigid_body_kernels, sogp_kernels.fold_regressor
             if self._chain is None:  # None again for joints the kernels do not support
                 self._chain = rigid_body_kernels.chain_of(self.model)
+            if self._chain is not None:  # the regressor of one state, reused by `observe_row`
+                self._y1 = np.zeros((1, self.n_joints, self.n_params))
 
     @classmethod
     def from_prior(cls, prior: RigidBodyPrior, relative_std: float = 0.2,
@@ -309,6 +311,18 @@ class AdaptiveRigidBodyPrior:
         """Torques (N, n) N·m for rows x = [q, qd, qdd] of X (N, 3n), serving parameters."""
         return self.torques(X)
 
+    def evaluate_unchecked(self, A: np.ndarray) -> np.ndarray:
+        """
+        ``self(A)`` for C-contiguous, finite float64 rows A (N, 3n), without validation.
+
+        The learner's hot path (it has checked its inputs); the same computation as ``torques``.
+        """
+        if self._chain is not None and self._compiled:
+            out = np.empty((A.shape[0], self.n_joints))
+            self._rbk.torques(*self._chain, self.theta, self.velocity_scale, A, out)
+            return out
+        return self.torques(A)
+
     # ------------------------------------------------------------------ learning
     def update(self, X: Any, tau: Any) -> int:
         """
@@ -348,6 +362,25 @@ class AdaptiveRigidBodyPrior:
         Y = self._regressor(A)
         out = Y @ self.theta
         self._learn(A, T, Y)
+        return out
+
+    def observe_row(self, A: np.ndarray, T: np.ndarray) -> np.ndarray:
+        """
+        ``evaluate_and_update`` of one state, without validation: torques (1, n) N·m.
+
+        A (1, 3n) and T (1, n) C-contiguous, finite float64 (the learner's ``observe`` has
+        checked them).  Compiled: the regressor goes into a reused work array (the kernel
+        writes the same entries every time, the others stay 0) and the rows are folded by the
+        same kernel call as ``_learn`` makes, so the result is that of ``evaluate_and_update``
+        bit for bit; otherwise ``evaluate_and_update`` itself.
+        """
+        if self._chain is None or not self._compiled:
+            return self.evaluate_and_update(A, T)
+        Y = self._y1
+        self._rbk.regressor(*self._chain, self.velocity_scale, A, Y)
+        out = Y @ self.theta
+        self._fold_kernel(self.sqrt_info, Y, T, A, self.theta0, self.theta_std, self._inv_noise,
+                          self.stiction_velocity, self.n_rows, self.n_rejected, self._row)
         return out
 
     def _learn(self, A: np.ndarray, T: np.ndarray, Y: np.ndarray) -> int:

@@ -78,7 +78,42 @@ from .kernels import Kernel, make_kernel
 from .priors import ZeroPrior
 from .scaling import InputScaling
 from .sogp import SparseOnlineGPBank
+from .sogp_kernels import combine_prediction, gp_input_row, gp_input_rows
 from .threads import limit_blas_threads
+
+_F64 = np.dtype(np.float64)
+
+
+class _Glue:
+    """
+    Work arrays of the compiled single-state ``observe``/``predict`` path, reused every call.
+
+    x (3n,) = [q, qd, qdd] with X its (1, 3n) view; t (n,) the torques with T (1, n); Z (1, dg)
+    the GP input with z = Z[0] and F = Z[:, 3n:] the friction features; r (n,) the residual;
+    mean, var (1, n) with the rows mean1, var1.  Pure scratch: copies (deepcopy, pickle) get
+    fresh arrays, so that the views stay views.
+    """
+
+    def __init__(self, n: int, dg: int) -> None:
+        d = 3 * n
+        self.n, self.dg = n, dg
+        self.x = np.zeros(d)
+        self.X = self.x[None, :]
+        self.t = np.zeros(n)
+        self.T = self.t[None, :]
+        self.Z = np.zeros((1, dg))
+        self.z = self.Z[0]
+        self.F = self.Z[:, d:]
+        self.r = np.zeros(n)
+        self.none = np.zeros(0)
+        self.mean = np.zeros((1, n))
+        self.mean1 = self.mean[0]
+        self.var = np.zeros((1, n))
+        self.var1 = self.var[0]
+
+    def __reduce__(self) -> tuple[type, tuple[int, int]]:
+        """Copy as new scratch arrays of the same sizes."""
+        return (_Glue, (self.n, self.dg))
 
 
 class _Build:
@@ -434,6 +469,10 @@ class SogpLearner:
 
         Bad input raises ValueError naming the argument; the model is then unchanged.
         """
+        if (type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray
+                and type(tau) is np.ndarray and self.gp.compiled and self._observe_fast(
+                    q, qd, qdd, tau)):
+            return
         X, single = joint_inputs(q, qd, qdd, self.n_joints)
         if not single:
             raise ValueError(f'q, qd, qdd must have shape ({self.n_joints},) for observe()')
@@ -456,18 +495,68 @@ class SogpLearner:
                 self._rb_x[i], self._rb_t[i] = X[0], t
         self._observe_scaled(self.gp_inputs(X)[0], r, learn)
 
+    def _glue_arrays(self) -> _Glue:
+        """Return the compiled path's work arrays (made on first use, again if dg changed)."""
+        g = getattr(self, '_glue', None)
+        if g is None or g.dg != self.n_gp_inputs:
+            g = self._glue = _Glue(self.n_joints, self.n_gp_inputs)
+        return g
+
+    def _observe_fast(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                      tau: np.ndarray) -> bool:
+        """
+        ``observe`` of float64 arrays (n,) through the compiled glue; False if not taken.
+
+        One kernel call checks the arguments (lengths, NaN/Inf) and builds x, z and t in the
+        work arrays (the same operations as the general path, bit for bit); False (nothing
+        changed) sends anything else to the general path, which raises its errors.  Then the
+        same kernels and numpy calls as the general path, without its re-validation.
+        """
+        if not (q.dtype is _F64 and qd.dtype is _F64 and qdd.dtype is _F64
+                and tau.dtype is _F64 and q.ndim == 1 and qd.ndim == 1 and qdd.ndim == 1
+                and tau.ndim == 1 and tau.shape[0] == q.shape[0]):
+            return False
+        g = self._glue_arrays()
+        sc = self.scaling
+        ff = self.friction_features
+        if not gp_input_row(q, qd, qdd, tau, g.t, sc.offset, sc._inv,
+                            1.0 / ff if ff > 0 else 0.0, g.x, g.z):
+            return False
+        n = self.n_joints
+        eau = self._evaluate_and_update
+        if eau is not None:  # adaptive prior: one regressor for both
+            row = getattr(eau.__self__, 'observe_row', None) if hasattr(eau, '__self__') else None
+            m = row(g.X, g.T) if row is not None else eau(g.X.copy(), g.T.copy())
+            np.subtract(g.t, m[0], out=g.r)
+        else:
+            evaluate = getattr(self.prior, 'evaluate_unchecked', None)
+            m = evaluate(g.X) if evaluate is not None else self._prior(g.X.copy())
+            np.subtract(g.t, m[0], out=g.r)
+            if self.adaptive_prior:
+                self.prior.update(g.X.copy(), g.T.copy())
+        learn = None if self.stuck_velocity <= 0 else self.learned_joints(g.x[n:2 * n],
+                                                                          g.x[2 * n:])
+        if self.adaptive_prior and self.replay_size:
+            i = self.gp.n_observed % self.replay_size
+            self._rb_x[i], self._rb_t[i] = g.x, g.t
+        if ff > 0:
+            np.tanh(g.F, out=g.F)
+        self._observe_scaled(g.z, g.r, learn)
+        return True
+
     def _observe_scaled(self, z: np.ndarray, r: np.ndarray,
                         learn: np.ndarray | None = None) -> None:
+        """Learn GP input z (dg,) and residual r (n,) (C-contiguous); learn None = all joints."""
         sample_id = self.gp.n_observed
-        if learn is None:
-            learn = np.ones(self.n_joints, bool)
+        if learn is not None and learn.all():
+            learn = None
         if self.replay_size:
             i = sample_id % self.replay_size
             self._rb_z[i] = z
             self._rb_r[i] = r
-            self._rb_m[i] = learn
-        if learn.all():
-            self.gp.observe_unchecked(z, r)
+            self._rb_m[i] = True if learn is None else learn
+        if learn is None:
+            self.gp.observe_contiguous(z, r)
         else:  # stuck joints: update the others alone; the sample id is used up either way
             self.n_stuck_labels += ~learn
             for j in np.flatnonzero(learn):
@@ -478,7 +567,7 @@ class SogpLearner:
             self._win_z[i] = z
             self._win_r[i] = r
             self._win_id[i] = sample_id
-            self._win_m[i] = learn
+            self._win_m[i] = True if learn is None else learn
             self._win_count += 1
 
     def tick(self) -> None:
@@ -680,6 +769,11 @@ class SogpLearner:
 
         The std is that of the learned torque function (model uncertainty, noise excluded).
         """
+        if (type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray
+                and self.gp.compiled):
+            out = self._predict_fast(q, qd, qdd, True)
+            if out is not None:
+                return out
         X, single = joint_inputs(q, qd, qdd, self.n_joints)
         m0 = self._prior(X)
         mean, var = self.gp.predict_unchecked(self.gp_inputs(X), True)
@@ -691,6 +785,11 @@ class SogpLearner:
 
     def predict_mean(self, q: Any, qd: Any, qdd: Any) -> np.ndarray:
         """Torque mean only, (n,) for one state or (N, n) for a batch, N·m (cheaper)."""
+        if (type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray
+                and self.gp.compiled):
+            out = self._predict_fast(q, qd, qdd, False)
+            if out is not None:
+                return out[0]
         X, single = joint_inputs(q, qd, qdd, self.n_joints)
         m0 = self._prior(X)
         Z = self.gp_inputs(X)
@@ -702,6 +801,64 @@ class SogpLearner:
             return m0[0] + self.gp.predict_mean_unchecked(Z[0])
         mean, _ = self.gp.predict_unchecked(Z, False)
         return m0 + mean
+
+    def _predict_fast(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                      with_std: bool) -> tuple[np.ndarray, np.ndarray | None] | None:
+        """
+        ``predict`` (``predict_mean`` if not with_std: std None) through the compiled glue.
+
+        For float64 arrays (n,) or (N, n), a prior with ``evaluate_unchecked`` and a std guard
+        of exponent 0 or 1; None (nothing done) sends anything else to the general path.  One
+        kernel call checks the arguments and builds the inputs, then the same prior, tanh and
+        GP kernels as the general path, and one kernel for the guard, τ and the std (the same
+        operations, bit for bit).
+        """
+        guard = self.std_guard
+        evaluate = getattr(self.prior, 'evaluate_unchecked', None)
+        if (evaluate is None or not (guard == 0.0 or guard == 1.0) or q.dtype is not _F64
+                or qd.dtype is not _F64 or qdd.dtype is not _F64 or q.ndim != qd.ndim
+                or q.ndim != qdd.ndim):
+            return None
+        sc = self.scaling
+        ff = self.friction_features
+        inv_v = 1.0 / ff if ff > 0 else 0.0
+        n = self.n_joints
+        gp = self.gp
+        if q.ndim == 1:
+            g = self._glue_arrays()
+            if not gp_input_row(q, qd, qdd, g.none, g.none, sc.offset, sc._inv, inv_v, g.x,
+                                g.z):
+                return None
+            m0 = evaluate(g.X)
+            if ff > 0:
+                np.tanh(g.F, out=g.F)
+            if not with_std and guard == 0.0:  # the mean alone, as predict_mean_unchecked
+                gp.predict_one_into(g.z, False, g.mean1, g.var1)
+                return m0[0] + g.mean1, None
+            gp.predict_one_into(g.z, True, g.mean1, g.var1)
+            tau = np.empty((1, n))
+            std = np.empty((1, n))
+            combine_prediction(m0, g.mean, g.var, gp._amp, guard > 0, tau, std)
+            return tau[0], std[0]
+        if q.ndim != 2:
+            return None
+        N = q.shape[0]
+        X = np.empty((N, self.n_inputs))
+        Z = np.empty((N, self.n_gp_inputs))
+        if not gp_input_rows(q, qd, qdd, sc.offset, sc._inv, inv_v, X, Z):
+            return None
+        m0 = evaluate(X)
+        if ff > 0:
+            F = Z[:, self.n_inputs:]
+            np.tanh(F, out=F)
+        if not with_std and guard == 0.0:
+            mean, _ = gp.predict_unchecked(Z, False)
+            return m0 + mean, None
+        mean, var = gp.predict_unchecked(Z, True)
+        tau = np.empty((N, n))
+        std = np.empty((N, n))
+        combine_prediction(m0, mean, var, gp._amp, guard > 0, tau, std)
+        return tau, std
 
     def diagnostics(self) -> dict[str, float | int | str]:
         """Flat dict: basis sizes, hyperparameters, optimiser phases, counters."""

@@ -85,6 +85,10 @@ class ZeroPrior:
         A = _check_inputs(X, self.n_joints)
         return np.zeros((A.shape[0], self.n_joints))
 
+    def evaluate_unchecked(self, A: np.ndarray) -> np.ndarray:
+        """Zeros (N, n) for checked rows A (N, 3n) (the learner's hot path)."""
+        return np.zeros((A.shape[0], self.n_joints))
+
     def describe(self) -> dict[str, Any]:
         """JSON-serialisable description."""
         return {'name': 'zero', 'n_joints': self.n_joints, 'serialisable': True}
@@ -234,7 +238,10 @@ class RigidBodyPrior:
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Torques (N, n) N·m for rows x = [q, qd, qdd] of X (N, 3n)."""
-        A = _check_inputs(X, self.n_joints)
+        return self.evaluate_unchecked(_check_inputs(X, self.n_joints))
+
+    def evaluate_unchecked(self, A: np.ndarray) -> np.ndarray:
+        """``self(A)`` for finite float64 rows A (N, 3n), without validation (hot path)."""
         n = self.n_joints
         if self._compiled:
             out = np.empty((A.shape[0], n))

@@ -269,7 +269,31 @@ class SparseOnlineGPBank:
 
         The sample gets the id ``n_observed`` (before increment); BVs remember it (``basis_ids``).
         """
+        if self.compiled:
+            self.observe_contiguous(np.ascontiguousarray(x), np.ascontiguousarray(y))
+            return
         self._update(slice(None), x[None, :], y, self.n_observed)
+        self.n_observed += 1
+        if self.n_observed % self._check_period == 0:  # one output per check: bounded cost
+            self._check_one(self._next_check)
+            self._next_check = (self._next_check + 1) % self.n_outputs
+
+    def observe_contiguous(self, x: np.ndarray, y: np.ndarray) -> None:
+        """
+        ``observe_unchecked`` for C-contiguous float64 x (d,), y (n,) (the learner's hot path).
+
+        Compiled: one call of the update kernel (the same call as ``_update`` makes).
+        """
+        if not self.compiled:
+            self.observe_unchecked(x, y)
+            return
+        stamp = self.n_observed
+        if sogp_kernels.update_one(
+                self._alpha, self._C, self._Q, self._bv, self._target, self._active, self._stamp,
+                self._size, self._amp, self._w, self._noise, x, y, stamp, self._all,
+                self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
+                True, self._k, self._ck, self._qk, self._stats, self._col):
+            self._recover_compiled(slice(None), x[None, :], y, stamp)
         self.n_observed += 1
         if self.n_observed % self._check_period == 0:  # one output per check: bounded cost
             self._check_one(self._next_check)
@@ -346,6 +370,17 @@ class SparseOnlineGPBank:
         if var is not None and include_noise:
             var += self._noise
         return mean, var
+
+    def predict_one_into(self, x: np.ndarray, return_var: bool, mean: np.ndarray,
+                         var: np.ndarray) -> None:
+        """
+        Compiled single-input prediction into mean (n,) and (if return_var) latent var (n,).
+
+        x (d,) C-contiguous float64, finite; no validation (the learner's hot path).  The same
+        kernel call as ``predict_unchecked`` makes for one input (bit for bit).
+        """
+        sogp_kernels.predict_one(self._alpha, self._C, self._bv, self._amp, self._w, self._noise,
+                                 x, return_var, False, self._k, mean, var)
 
     def predict_mean_unchecked(self, x: np.ndarray) -> np.ndarray:
         """Posterior mean (n,) at one input x (d,) float64, no validation (hot path)."""
@@ -678,12 +713,18 @@ class SparseOnlineGPBank:
                 self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
                 retry, self._k, self._ck, self._qk, self._stats, self._col)
             if st:
-                stats = self._stats[j0:j1]
-                amp = self._amp[j0:j1]
-                bad = (stats[:, 1] < -_NEG_TOL * amp) | (stats[:, 2] < -_NEG_TOL * amp)
-                self._recover(sl, x, y, bad, stats[:, 1].copy(), stamp)
+                self._recover_compiled(sl, x, y, stamp)
             return
         return self._update_numpy(sl, x, y, stamp, retry)
+
+    def _recover_compiled(self, sl: slice, x: np.ndarray, y: np.ndarray, stamp: int) -> None:
+        """After the update kernel refused a sample (stats hold σ² and γ): ``_recover`` it."""
+        j0 = 0 if sl.start is None else sl.start
+        j1 = self.n_outputs if sl.stop is None else sl.stop
+        stats = self._stats[j0:j1]
+        amp = self._amp[j0:j1]
+        bad = (stats[:, 1] < -_NEG_TOL * amp) | (stats[:, 2] < -_NEG_TOL * amp)
+        self._recover(sl, x, y, bad, stats[:, 1].copy(), stamp)
 
     def _update_numpy(
         self, sl: slice, x: np.ndarray, y: np.ndarray, stamp: int, retry: bool = True

@@ -92,6 +92,28 @@ def _jit(fn: Any) -> Any:
         return numba.njit(cache=False, nogil=True, fastmath=_FAST)(fn)
 
 
+def _jit_strict(signatures: str) -> Any:
+    """
+    Compile eagerly for ``signatures`` without fast-math (IEEE arithmetic), cached on disk.
+
+    For the learner's glue kernels (`gp_input_row`, `gp_input_rows`, `combine_prediction`):
+    they only copy, compare and do single +, −, ×, ÷, √ operations, which are correctly rounded
+    and so give numpy's results bit for bit (fast-math could contract a·b + c into one FMA).
+    The signatures take any layout ('A'), so no new specialisation is ever compiled at run
+    time; arguments of another type raise TypeError (the callers check the types first).
+    """
+
+    def deco(fn: Any) -> Any:
+        if numba is None:
+            return fn
+        try:
+            return numba.njit(signatures, cache=True, nogil=True)(fn)
+        except Exception:  # noqa: BLE001 - no writable cache locator: compile per process
+            return numba.njit(signatures, cache=False, nogil=True)(fn)
+
+    return deco
+
+
 def _jit_inline(fn: Any) -> Any:
     """
     Compile ``fn`` for calls from other kernels only: inlined into each caller's Numba IR.
@@ -425,6 +447,102 @@ givens_fold = _jit(_givens_fold)
 fold_regressor = _jit(_fold_regressor)
 
 _WARM = False
+
+
+@_jit_strict('b1(f8[:], f8[:], f8[:], f8[:], f8[:], f8[:], f8[:], f8, f8[:], f8[:])')
+def gp_input_row(q, qd, qdd, tau, t, offset, inv, inv_v, x, z):  # noqa: ANN001, ANN201
+    """
+    One state's learner input and its scaled GP input, and whether the arguments are valid.
+
+    q, qd, qdd (n,) rad, rad/s, rad/s²; tau (n,) N·m or (0,), copied into t (same length);
+    offset, inv (3n,) the ``InputScaling`` offset and 1/scale; inv_v = 1/v of the friction
+    features (s/rad).  Writes x (3n,) = [q, qd, qdd], z[:3n] = (x − offset)·inv and, if z has
+    4n entries, z[3n:] = qd·inv_v (the caller applies numpy's tanh, so the features are
+    numpy's).  The same operations, in the same order, as ``np.concatenate``,
+    ``InputScaling.transform_into`` and ``np.multiply`` (bit for bit).  Returns False (outputs
+    then unusable) if a length is not n (tau: n or 0) or an entry is NaN/Inf.
+    """
+    n = q.shape[0]
+    d = 3 * n
+    if (qd.shape[0] != n or qdd.shape[0] != n or (tau.shape[0] != n and tau.shape[0] != 0)
+            or t.shape[0] != tau.shape[0] or offset.shape[0] != d or inv.shape[0] != d
+            or x.shape[0] != d or (z.shape[0] != d and z.shape[0] != d + n)):
+        return False
+    ok = True
+    for j in range(n):
+        a = q[j]
+        b = qd[j]
+        c = qdd[j]
+        ok = ok and np.isfinite(a) and np.isfinite(b) and np.isfinite(c)
+        x[j] = a
+        x[n + j] = b
+        x[2 * n + j] = c
+    for j in range(tau.shape[0]):
+        a = tau[j]
+        ok = ok and np.isfinite(a)
+        t[j] = a
+    for i in range(d):
+        z[i] = (x[i] - offset[i]) * inv[i]
+    if z.shape[0] > d:
+        for j in range(n):
+            z[d + j] = x[n + j] * inv_v
+    return ok
+
+
+@_jit_strict('b1(f8[:, :], f8[:, :], f8[:, :], f8[:], f8[:], f8, f8[:, :], f8[:, :])')
+def gp_input_rows(Q, QD, QDD, offset, inv, inv_v, X, Z):  # noqa: ANN001, ANN201
+    """
+    `gp_input_row` for a batch: Q, QD, QDD (N, n) into X (N, 3n) and Z (N, 3n or 4n).
+
+    Returns False if the shapes differ or an entry is NaN/Inf.
+    """
+    N = Q.shape[0]
+    n = Q.shape[1]
+    d = 3 * n
+    if (QD.shape[0] != N or QD.shape[1] != n or QDD.shape[0] != N or QDD.shape[1] != n
+            or offset.shape[0] != d or inv.shape[0] != d or X.shape[0] != N
+            or X.shape[1] != d or Z.shape[0] != N or (Z.shape[1] != d and Z.shape[1] != d + n)):
+        return False
+    ok = True
+    for t in range(N):
+        for j in range(n):
+            a = Q[t, j]
+            b = QD[t, j]
+            c = QDD[t, j]
+            ok = ok and np.isfinite(a) and np.isfinite(b) and np.isfinite(c)
+            X[t, j] = a
+            X[t, n + j] = b
+            X[t, 2 * n + j] = c
+        for i in range(d):
+            Z[t, i] = (X[t, i] - offset[i]) * inv[i]
+        if Z.shape[1] > d:
+            for j in range(n):
+                Z[t, d + j] = X[t, n + j] * inv_v
+    return ok
+
+
+@_jit_strict('void(f8[:, :], f8[:, :], f8[:, :], f8[:], b1, f8[:, :], f8[:, :])')
+def combine_prediction(m0, mean, var, amp, guard, tau, std):  # noqa: ANN001, ANN201
+    """
+    Torque mean τ = m0 + w·mean and std √var (N, n) from the prior m0 and the GP's mean, var.
+
+    With ``guard`` the std-guard weight w = clip(1 − var/θ1, 0, 1) (θ1 = amp (n,), exponent 1),
+    else w = 1 (no product).  The operations of ``SogpLearner.predict`` (``_guard_weight``,
+    ``mean * w``, ``m0 + mean``, ``np.sqrt``) in the same order, bit for bit.
+    """
+    for t in range(m0.shape[0]):
+        for j in range(m0.shape[1]):
+            v = var[t, j]
+            mu = mean[t, j]
+            if guard:
+                w = 1.0 - v / amp[j]
+                if w < 0.0:
+                    w = 0.0
+                elif w > 1.0:
+                    w = 1.0
+                mu = mu * w
+            tau[t, j] = m0[t, j] + mu
+            std[t, j] = np.sqrt(v)
 
 
 @_jit

@@ -354,7 +354,9 @@ def test_no_compilation_in_the_default_learner_after_construction():
     kernels = (rigid_body_kernels.torques, rigid_body_kernels.regressor,
                sogp_kernels.fold_regressor, sogp_kernels.predict_many,
                sogp_kernels.ard_neg_sq_dists, sogp_kernels.ard_fill_kernel,
-               sogp_kernels.ard_nlml_gradient)
+               sogp_kernels.ard_nlml_gradient, sogp_kernels.gp_input_row,
+               sogp_kernels.gp_input_rows, sogp_kernels.combine_prediction,
+               sogp_kernels.update_one, sogp_kernels.predict_one)
     before = [len(k.signatures) for k in kernels]
     assert all(before)
     rng = np.random.default_rng(10)
