@@ -78,7 +78,7 @@ from .kernels import Kernel, make_kernel
 from .priors import ZeroPrior
 from .scaling import InputScaling
 from .sogp import SparseOnlineGPBank
-from .sogp_kernels import combine_prediction, gp_input_row, gp_input_rows
+from .sogp_kernels import combine_prediction, gp_input_row, gp_input_rows, residual_and_replay
 from .threads import limit_blas_threads
 
 _F64 = np.dtype(np.float64)
@@ -527,21 +527,30 @@ class SogpLearner:
         if eau is not None:  # adaptive prior: one regressor for both
             row = getattr(eau.__self__, 'observe_row', None) if hasattr(eau, '__self__') else None
             m = row(g.X, g.T) if row is not None else eau(g.X.copy(), g.T.copy())
-            np.subtract(g.t, m[0], out=g.r)
         else:
             evaluate = getattr(self.prior, 'evaluate_unchecked', None)
             m = evaluate(g.X) if evaluate is not None else self._prior(g.X.copy())
-            np.subtract(g.t, m[0], out=g.r)
             if self.adaptive_prior:
                 self.prior.update(g.X.copy(), g.T.copy())
-        learn = None if self.stuck_velocity <= 0 else self.learned_joints(g.x[n:2 * n],
-                                                                          g.x[2 * n:])
-        if self.adaptive_prior and self.replay_size:
-            i = self.gp.n_observed % self.replay_size
-            self._rb_x[i], self._rb_t[i] = g.x, g.t
         if ff > 0:
             np.tanh(g.F, out=g.F)
-        self._observe_scaled(g.z, g.r, learn)
+        learn = None if self.stuck_velocity <= 0 else self.learned_joints(g.x[n:2 * n],
+                                                                          g.x[2 * n:])
+        if learn is not None and not learn.all():  # stuck joints: the general bookkeeping
+            np.subtract(g.t, m[0], out=g.r)
+            if self.adaptive_prior and self.replay_size:
+                i = self.gp.n_observed % self.replay_size
+                self._rb_x[i], self._rb_t[i] = g.x, g.t
+            self._observe_scaled(g.z, g.r, learn)
+            return True
+        sample_id = self.gp.n_observed
+        residual_and_replay(g.t, m, g.x, g.z, g.r, self._rb_x, self._rb_t, self._rb_z,
+                            self._rb_r, self._rb_m,
+                            sample_id % self.replay_size if self.replay_size else -1,
+                            self.adaptive_prior)
+        self.gp.observe_contiguous(g.z, g.r)
+        if self.window and sample_id % self.window_stride == 0:
+            self._window_store(g.z, g.r, sample_id, None)
         return True
 
     def _observe_scaled(self, z: np.ndarray, r: np.ndarray,
@@ -563,12 +572,17 @@ class SogpLearner:
                 self.gp.update_output(int(j), z, float(r[j]), sample_id)
             self.gp.n_observed += 1
         if self.window and sample_id % self.window_stride == 0:
-            i = self._win_count % self.window
-            self._win_z[i] = z
-            self._win_r[i] = r
-            self._win_id[i] = sample_id
-            self._win_m[i] = True if learn is None else learn
-            self._win_count += 1
+            self._window_store(z, r, sample_id, learn)
+
+    def _window_store(self, z: np.ndarray, r: np.ndarray, sample_id: int,
+                      learn: np.ndarray | None) -> None:
+        """Put a sample into the hyperparameter window (learn None = every joint learned)."""
+        i = self._win_count % self.window
+        self._win_z[i] = z
+        self._win_r[i] = r
+        self._win_id[i] = sample_id
+        self._win_m[i] = True if learn is None else learn
+        self._win_count += 1
 
     def tick(self) -> None:
         """

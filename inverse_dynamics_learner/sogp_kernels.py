@@ -521,6 +521,32 @@ def gp_input_rows(Q, QD, QDD, offset, inv, inv_v, X, Z):  # noqa: ANN001, ANN201
     return ok
 
 
+@_jit_strict('void(f8[:], f8[:, :], f8[:], f8[:], f8[:], f8[:, :], f8[:, :], f8[:, :], '
+             'f8[:, :], b1[:, :], i8, b1)')
+def residual_and_replay(t, m, x, z, r, rb_x, rb_t, rb_z, rb_r, rb_m, i, raw):  # noqa: ANN001
+    """
+    Residual r = t − m[0] (n,) N·m and the sample's replay-buffer row i (i < 0: no buffer).
+
+    Row i of rb_z, rb_r, rb_m gets z (dg,), r and True (every joint learned); with ``raw`` also
+    rb_x, rb_t the raw input x (3n,) and torques t.  ``np.subtract`` and the row assignments
+    of ``SogpLearner.observe``, bit for bit.
+    """
+    for j in range(t.shape[0]):
+        r[j] = t[j] - m[0, j]
+    if i < 0:
+        return
+    for k in range(z.shape[0]):
+        rb_z[i, k] = z[k]
+    for j in range(r.shape[0]):
+        rb_r[i, j] = r[j]
+        rb_m[i, j] = True
+    if raw:
+        for k in range(x.shape[0]):
+            rb_x[i, k] = x[k]
+        for j in range(t.shape[0]):
+            rb_t[i, j] = t[j]
+
+
 @_jit_strict('void(f8[:, :], f8[:, :], f8[:, :], f8[:], b1, f8[:, :], f8[:, :])')
 def combine_prediction(m0, mean, var, amp, guard, tau, std):  # noqa: ANN001, ANN201
     """

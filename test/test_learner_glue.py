@@ -119,6 +119,9 @@ def _assert_same_state(a: SogpLearner, b: SogpLearner) -> None:
     assert sa.keys() == sb.keys()
     for k in sa:
         np.testing.assert_array_equal(sa[k], sb[k], err_msg=k)
+    for k in ('_rb_x', '_rb_t', '_rb_z', '_rb_r', '_rb_m', '_win_z', '_win_r', '_win_id',
+              '_win_m'):  # the raw buffers too (the saved replay rows are derived from them)
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
 
 
 def _assert_same_predictions(a: SogpLearner, b: SogpLearner, q, qd, qdd) -> None:
