@@ -302,8 +302,8 @@ class AdaptiveRigidBodyPrior:
             raise ValueError(f'theta must have shape ({self.n_params},), got {th.shape}')
         if self._chain is not None and self._compiled:
             out = np.empty((A.shape[0], self.n_joints))
-            self._rbk.torques(*self._chain, np.ascontiguousarray(th), self.velocity_scale,
-                              np.ascontiguousarray(A), out)
+            self._rbk.torques(*self._chain, th if th.flags.c_contiguous else th.copy(),
+                              self.velocity_scale, A if A.flags.c_contiguous else A.copy(), out)
             return out
         return self._regressor(A) @ th
 

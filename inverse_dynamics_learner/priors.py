@@ -60,7 +60,15 @@ PriorFn = Callable[[np.ndarray], np.ndarray]
 PRIOR_NAMES = ('zero', 'full', 'gravity')
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _check_inputs(X: Any, n: int) -> np.ndarray:
+    """Rows X (N, 3n) (or one row (3n,)) as a float64 array; ValueError naming X otherwise."""
+    if type(X) is np.ndarray and X.dtype is _F64 and X.ndim == 2 and X.shape[1] == 3 * n:
+        if np.isfinite(X).all():  # the common case: no conversion, one reduction
+            return X
+        raise ValueError('X must be finite (no NaN/Inf)')
     A = np.asarray(X, dtype=float)
     if A.ndim == 1:
         A = A[None, :]
