@@ -42,6 +42,11 @@ amplitudes θ1 (n,), ARD weights θ2 (n, d), noise variances σ_n² (n,).  The o
 ``outs`` (int64) are updated.  Scratch: k, ck, qk (n, m1), stats (n, 3) = (mean, σ², γ) of the
 last update, col (2, m1).
 
+The learner's glue (`gp_input_row`, `gp_input_rows`, `residual_and_replay`,
+`combine_prediction`: input checks and scaling, the residual and replay row, the std guard and
+the std) is compiled without fast-math for fixed signatures (`_jit_strict`): single correctly
+rounded operations, so numpy's results bit for bit.
+
 numba is optional at runtime: ``AVAILABLE`` is False when it cannot be imported (one log line) and
 the bank then uses its numpy path.  Functions are compiled with ``cache=True`` (falling back to
 no cache when the install tree and the user cache dir are not writable) and warmed up once per
