@@ -97,26 +97,49 @@ def _jit(fn: Any) -> Any:
         return numba.njit(cache=False, nogil=True, fastmath=_FAST)(fn)
 
 
-def _jit_strict(signatures: str) -> Any:
+def _glue_signatures() -> dict[str, Any]:
     """
-    Compile eagerly for ``signatures`` without fast-math (IEEE arithmetic), cached on disk.
+    Signatures of the glue kernels: float64 arrays of any layout ('A').
 
-    For the learner's glue kernels (`gp_input_row`, `gp_input_rows`, `combine_prediction`):
-    they only copy, compare and do single +, −, ×, ÷, √ operations, which are correctly rounded
-    and so give numpy's results bit for bit (fast-math could contract a·b + c into one FMA).
-    The signatures take any layout ('A'), so no new specialisation is ever compiled at run
-    time; arguments of another type raise TypeError (the callers check the types first).
+    Inputs also read-only and unaligned (arrays decoded from a message buffer), outputs
+    writable; so no new specialisation is ever compiled at run time.
     """
+    if numba is None:
+        return {}
+    t = numba.types
+    f8, b1 = t.float64, t.boolean
+    in1 = t.Array(f8, 1, 'A', readonly=True, aligned=False)
+    in2 = t.Array(f8, 2, 'A', readonly=True, aligned=False)
+    out1, out2 = t.Array(f8, 1, 'A'), t.Array(f8, 2, 'A')
+    return {
+        'gp_input_row': b1(in1, in1, in1, in1, out1, in1, in1, f8, out1, out1),
+        'gp_input_rows': b1(in2, in2, in2, in1, in1, f8, out2, out2),
+        'residual_and_replay': t.void(in1, in2, in1, in1, out1, out2, out2, out2, out2,
+                                      t.Array(b1, 2, 'A'), t.int64, b1),
+        'combine_prediction': t.void(in2, in2, in2, in1, b1, out2, out2),
+    }
 
-    def deco(fn: Any) -> Any:
-        if numba is None:
-            return fn
-        try:
-            return numba.njit(signatures, cache=True, nogil=True)(fn)
-        except Exception:  # noqa: BLE001 - no writable cache locator: compile per process
-            return numba.njit(signatures, cache=False, nogil=True)(fn)
 
-    return deco
+_GLUE_SIGNATURES = _glue_signatures()
+
+
+def _jit_strict(fn: Any) -> Any:
+    """
+    Compile eagerly for its signature (`_glue_signatures`) without fast-math, cached on disk.
+
+    For the learner's glue kernels (`gp_input_row`, `gp_input_rows`, `residual_and_replay`,
+    `combine_prediction`): they only copy, compare and do single +, −, ×, ÷, √ operations,
+    which are correctly rounded and so give numpy's results bit for bit (fast-math could
+    contract a·b + c into one FMA).  Arguments of another type raise TypeError (the callers
+    check the types first).
+    """
+    if numba is None:
+        return fn
+    sig = _GLUE_SIGNATURES[fn.__name__]
+    try:
+        return numba.njit(sig, cache=True, nogil=True)(fn)
+    except Exception:  # noqa: BLE001 - no writable cache locator: compile per process
+        return numba.njit(sig, cache=False, nogil=True)(fn)
 
 
 def _jit_inline(fn: Any) -> Any:
@@ -454,7 +477,7 @@ fold_regressor = _jit(_fold_regressor)
 _WARM = False
 
 
-@_jit_strict('b1(f8[:], f8[:], f8[:], f8[:], f8[:], f8[:], f8[:], f8, f8[:], f8[:])')
+@_jit_strict
 def gp_input_row(q, qd, qdd, tau, t, offset, inv, inv_v, x, z):  # noqa: ANN001, ANN201
     """
     One state's learner input and its scaled GP input, and whether the arguments are valid.
@@ -494,7 +517,7 @@ def gp_input_row(q, qd, qdd, tau, t, offset, inv, inv_v, x, z):  # noqa: ANN001,
     return ok
 
 
-@_jit_strict('b1(f8[:, :], f8[:, :], f8[:, :], f8[:], f8[:], f8, f8[:, :], f8[:, :])')
+@_jit_strict
 def gp_input_rows(Q, QD, QDD, offset, inv, inv_v, X, Z):  # noqa: ANN001, ANN201
     """
     `gp_input_row` for a batch: Q, QD, QDD (N, n) into X (N, 3n) and Z (N, 3n or 4n).
@@ -526,8 +549,7 @@ def gp_input_rows(Q, QD, QDD, offset, inv, inv_v, X, Z):  # noqa: ANN001, ANN201
     return ok
 
 
-@_jit_strict('void(f8[:], f8[:, :], f8[:], f8[:], f8[:], f8[:, :], f8[:, :], f8[:, :], '
-             'f8[:, :], b1[:, :], i8, b1)')
+@_jit_strict
 def residual_and_replay(t, m, x, z, r, rb_x, rb_t, rb_z, rb_r, rb_m, i, raw):  # noqa: ANN001
     """
     Residual r = t − m[0] (n,) N·m and the sample's replay-buffer row i (i < 0: no buffer).
@@ -552,7 +574,7 @@ def residual_and_replay(t, m, x, z, r, rb_x, rb_t, rb_z, rb_r, rb_m, i, raw):  #
             rb_t[i, j] = t[j]
 
 
-@_jit_strict('void(f8[:, :], f8[:, :], f8[:, :], f8[:], b1, f8[:, :], f8[:, :])')
+@_jit_strict
 def combine_prediction(m0, mean, var, amp, guard, tau, std):  # noqa: ANN001, ANN201
     """
     Torque mean τ = m0 + w·mean and std √var (N, n) from the prior m0 and the GP's mean, var.

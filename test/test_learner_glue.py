@@ -164,6 +164,43 @@ def test_glue_gives_the_general_paths_state_and_predictions_bit_for_bit(kind, op
         assert fast.n_stuck_labels.sum() > 0
 
 
+def _readonly(a: np.ndarray) -> np.ndarray:
+    out = np.frombuffer(np.ascontiguousarray(a).tobytes()).reshape(a.shape)
+    assert not out.flags.writeable
+    return out
+
+
+def _unaligned(a: np.ndarray) -> np.ndarray:
+    buf = np.zeros(a.size * 8 + 1, np.uint8)
+    out = buf[1:].view(np.float64).reshape(a.shape)
+    out[...] = a
+    assert not out.flags.aligned
+    return out
+
+
+def _strided(a: np.ndarray) -> np.ndarray:
+    out = np.zeros(a.shape[:-1] + (2 * a.shape[-1],))[..., ::2]
+    out[...] = a
+    return out
+
+
+def test_read_only_unaligned_and_strided_inputs_take_the_glue_with_the_same_results():
+    # arrays decoded from a message buffer are read-only and may be unaligned
+    fast, ref = _pair('adaptive', std_guard=1.0)
+    q, qd, qdd, tau = _stream(120)
+    for i in range(100):
+        fast.observe(_readonly(q[i]), _unaligned(qd[i]), _strided(qdd[i]), _readonly(tau[i]))
+        ref.observe(q[i], qd[i], qdd[i], tau[i])
+        fast.tick()
+        ref.tick()
+    _assert_same_state(fast, ref)
+    for conv in (_readonly, _unaligned, _strided):
+        for args in ((q[100], qd[100], qdd[100]), (q[100:], qd[100:], qdd[100:])):
+            for a, b in zip(fast.predict(*map(conv, args)), ref.predict(*args), strict=True):
+                np.testing.assert_array_equal(a, b)
+    assert fast.taken == {'observe': 100, 'predict': 6}
+
+
 def test_a_copy_of_the_work_arrays_keeps_its_views():
     fast, _ = _pair('adaptive', std_guard=1.0)
     q, qd, qdd, tau = _stream(5)
