@@ -138,7 +138,8 @@ def _assert_same_predictions(a: SogpLearner, b: SogpLearner, q, qd, qdd) -> None
     ('adaptive', {'std_guard': 1.0}),  # the default realistic learner's form
     ('adaptive', {'std_guard': 0.0, 'friction_features': 0.0}),
     ('full', {'std_guard': 1.0, 'stuck_velocity': 0.05}),
-    ('gravity', {'std_guard': 2.0}),  # exponent 2: predict takes the general path
+    ('gravity', {'std_guard': 0.0}),
+    ('full', {'std_guard': 2.0, 'friction_features': 0.0}),  # exponent 2: general predict
     ('zero', {}),
     ('custom', {'std_guard': 1.0}),  # a plain callable: observe glue, general predict
 ])
@@ -154,7 +155,7 @@ def test_glue_gives_the_general_paths_state_and_predictions_bit_for_bit(kind, op
     _assert_same_state(fast, ref)
     _assert_same_predictions(fast, ref, q[200:], qd[200:], qdd[200:])
     assert fast.taken['observe'] == 200  # the glue was used, not the general path
-    if kind in ('custom', 'gravity'):
+    if kind == 'custom' or options.get('std_guard') == 2.0:
         assert fast.taken['predict'] == 0
     else:
         assert fast.taken['predict'] > 0
