@@ -60,7 +60,15 @@ PriorFn = Callable[[np.ndarray], np.ndarray]
 PRIOR_NAMES = ('zero', 'full', 'gravity')
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _check_inputs(X: Any, n: int) -> np.ndarray:
+    """Rows X (N, 3n) (or one row (3n,)) as a float64 array; ValueError naming X otherwise."""
+    if type(X) is np.ndarray and X.dtype is _F64 and X.ndim == 2 and X.shape[1] == 3 * n:
+        if np.isfinite(X).all():  # the common case: no conversion, one reduction
+            return X
+        raise ValueError('X must be finite (no NaN/Inf)')
     A = np.asarray(X, dtype=float)
     if A.ndim == 1:
         A = A[None, :]
@@ -83,6 +91,10 @@ class ZeroPrior:
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Zeros (N, n) for X (N, 3n)."""
         A = _check_inputs(X, self.n_joints)
+        return np.zeros((A.shape[0], self.n_joints))
+
+    def evaluate_unchecked(self, A: np.ndarray) -> np.ndarray:
+        """Zeros (N, n) for checked rows A (N, 3n) (the learner's hot path)."""
         return np.zeros((A.shape[0], self.n_joints))
 
     def describe(self) -> dict[str, Any]:
@@ -234,7 +246,10 @@ class RigidBodyPrior:
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Torques (N, n) N·m for rows x = [q, qd, qdd] of X (N, 3n)."""
-        A = _check_inputs(X, self.n_joints)
+        return self.evaluate_unchecked(_check_inputs(X, self.n_joints))
+
+    def evaluate_unchecked(self, A: np.ndarray) -> np.ndarray:
+        """``self(A)`` for finite float64 rows A (N, 3n), without validation (hot path)."""
         n = self.n_joints
         if self._compiled:
             out = np.empty((A.shape[0], n))

@@ -42,6 +42,11 @@ amplitudes θ1 (n,), ARD weights θ2 (n, d), noise variances σ_n² (n,).  The o
 ``outs`` (int64) are updated.  Scratch: k, ck, qk (n, m1), stats (n, 3) = (mean, σ², γ) of the
 last update, col (2, m1).
 
+The learner's glue (`gp_input_row`, `gp_input_rows`, `residual_and_replay`,
+`combine_prediction`: input checks and scaling, the residual and replay row, the std guard and
+the std) is compiled without fast-math for fixed signatures (`_jit_strict`): single correctly
+rounded operations, so numpy's results bit for bit.
+
 numba is optional at runtime: ``AVAILABLE`` is False when it cannot be imported (one log line) and
 the bank then uses its numpy path.  Functions are compiled with ``cache=True`` (falling back to
 no cache when the install tree and the user cache dir are not writable) and warmed up once per
@@ -90,6 +95,51 @@ def _jit(fn: Any) -> Any:
         return numba.njit(cache=True, nogil=True, fastmath=_FAST)(fn)
     except Exception:  # noqa: BLE001 - no writable cache locator: compile per process
         return numba.njit(cache=False, nogil=True, fastmath=_FAST)(fn)
+
+
+def _glue_signatures() -> dict[str, Any]:
+    """
+    Signatures of the glue kernels: float64 arrays of any layout ('A').
+
+    Inputs also read-only and unaligned (arrays decoded from a message buffer), outputs
+    writable; so no new specialisation is ever compiled at run time.
+    """
+    if numba is None:
+        return {}
+    t = numba.types
+    f8, b1 = t.float64, t.boolean
+    in1 = t.Array(f8, 1, 'A', readonly=True, aligned=False)
+    in2 = t.Array(f8, 2, 'A', readonly=True, aligned=False)
+    out1, out2 = t.Array(f8, 1, 'A'), t.Array(f8, 2, 'A')
+    return {
+        'gp_input_row': b1(in1, in1, in1, in1, out1, in1, in1, f8, out1, out1),
+        'gp_input_rows': b1(in2, in2, in2, in1, in1, f8, out2, out2),
+        'residual_and_replay': t.void(in1, in2, in1, in1, out1, out2, out2, out2, out2,
+                                      t.Array(b1, 2, 'A'), t.int64, b1),
+        'combine_prediction': t.void(in2, in2, in2, in1, b1, out2, out2),
+    }
+
+
+_GLUE_SIGNATURES = _glue_signatures()
+
+
+def _jit_strict(fn: Any) -> Any:
+    """
+    Compile eagerly for its signature (`_glue_signatures`) without fast-math, cached on disk.
+
+    For the learner's glue kernels (`gp_input_row`, `gp_input_rows`, `residual_and_replay`,
+    `combine_prediction`): they only copy, compare and do single +, −, ×, ÷, √ operations,
+    which are correctly rounded and so give numpy's results bit for bit (fast-math could
+    contract a·b + c into one FMA).  Arguments of another type raise TypeError (the callers
+    check the types first).
+    """
+    if numba is None:
+        return fn
+    sig = _GLUE_SIGNATURES[fn.__name__]
+    try:
+        return numba.njit(sig, cache=True, nogil=True)(fn)
+    except Exception:  # noqa: BLE001 - no writable cache locator: compile per process
+        return numba.njit(sig, cache=False, nogil=True)(fn)
 
 
 def _jit_inline(fn: Any) -> Any:
@@ -425,6 +475,127 @@ givens_fold = _jit(_givens_fold)
 fold_regressor = _jit(_fold_regressor)
 
 _WARM = False
+
+
+@_jit_strict
+def gp_input_row(q, qd, qdd, tau, t, offset, inv, inv_v, x, z):  # noqa: ANN001, ANN201
+    """
+    One state's learner input and its scaled GP input, and whether the arguments are valid.
+
+    q, qd, qdd (n,) rad, rad/s, rad/s²; tau (n,) N·m or (0,), copied into t (same length);
+    offset, inv (3n,) the ``InputScaling`` offset and 1/scale; inv_v = 1/v of the friction
+    features (s/rad).  Writes x (3n,) = [q, qd, qdd], z[:3n] = (x − offset)·inv and, if z has
+    4n entries, z[3n:] = qd·inv_v (the caller applies numpy's tanh, so the features are
+    numpy's).  The same operations, in the same order, as ``np.concatenate``,
+    ``InputScaling.transform_into`` and ``np.multiply`` (bit for bit).  Returns False (outputs
+    then unusable) if a length is not n (tau: n or 0) or an entry is NaN/Inf.
+    """
+    n = q.shape[0]
+    d = 3 * n
+    if (qd.shape[0] != n or qdd.shape[0] != n or (tau.shape[0] != n and tau.shape[0] != 0)
+            or t.shape[0] != tau.shape[0] or offset.shape[0] != d or inv.shape[0] != d
+            or x.shape[0] != d or (z.shape[0] != d and z.shape[0] != d + n)):
+        return False
+    ok = True
+    for j in range(n):
+        a = q[j]
+        b = qd[j]
+        c = qdd[j]
+        ok = ok and np.isfinite(a) and np.isfinite(b) and np.isfinite(c)
+        x[j] = a
+        x[n + j] = b
+        x[2 * n + j] = c
+    for j in range(tau.shape[0]):
+        a = tau[j]
+        ok = ok and np.isfinite(a)
+        t[j] = a
+    for i in range(d):
+        z[i] = (x[i] - offset[i]) * inv[i]
+    if z.shape[0] > d:
+        for j in range(n):
+            z[d + j] = x[n + j] * inv_v
+    return ok
+
+
+@_jit_strict
+def gp_input_rows(Q, QD, QDD, offset, inv, inv_v, X, Z):  # noqa: ANN001, ANN201
+    """
+    `gp_input_row` for a batch: Q, QD, QDD (N, n) into X (N, 3n) and Z (N, 3n or 4n).
+
+    Returns False if the shapes differ or an entry is NaN/Inf.
+    """
+    N = Q.shape[0]
+    n = Q.shape[1]
+    d = 3 * n
+    if (QD.shape[0] != N or QD.shape[1] != n or QDD.shape[0] != N or QDD.shape[1] != n
+            or offset.shape[0] != d or inv.shape[0] != d or X.shape[0] != N
+            or X.shape[1] != d or Z.shape[0] != N or (Z.shape[1] != d and Z.shape[1] != d + n)):
+        return False
+    ok = True
+    for t in range(N):
+        for j in range(n):
+            a = Q[t, j]
+            b = QD[t, j]
+            c = QDD[t, j]
+            ok = ok and np.isfinite(a) and np.isfinite(b) and np.isfinite(c)
+            X[t, j] = a
+            X[t, n + j] = b
+            X[t, 2 * n + j] = c
+        for i in range(d):
+            Z[t, i] = (X[t, i] - offset[i]) * inv[i]
+        if Z.shape[1] > d:
+            for j in range(n):
+                Z[t, d + j] = X[t, n + j] * inv_v
+    return ok
+
+
+@_jit_strict
+def residual_and_replay(t, m, x, z, r, rb_x, rb_t, rb_z, rb_r, rb_m, i, raw):  # noqa: ANN001
+    """
+    Residual r = t − m[0] (n,) N·m and the sample's replay-buffer row i (i < 0: no buffer).
+
+    Row i of rb_z, rb_r, rb_m gets z (dg,), r and True (every joint learned); with ``raw`` also
+    rb_x, rb_t the raw input x (3n,) and torques t.  ``np.subtract`` and the row assignments
+    of ``SogpLearner.observe``, bit for bit.
+    """
+    for j in range(t.shape[0]):
+        r[j] = t[j] - m[0, j]
+    if i < 0:
+        return
+    for k in range(z.shape[0]):
+        rb_z[i, k] = z[k]
+    for j in range(r.shape[0]):
+        rb_r[i, j] = r[j]
+        rb_m[i, j] = True
+    if raw:
+        for k in range(x.shape[0]):
+            rb_x[i, k] = x[k]
+        for j in range(t.shape[0]):
+            rb_t[i, j] = t[j]
+
+
+@_jit_strict
+def combine_prediction(m0, mean, var, amp, guard, tau, std):  # noqa: ANN001, ANN201
+    """
+    Torque mean τ = m0 + w·mean and std √var (N, n) from the prior m0 and the GP's mean, var.
+
+    With ``guard`` the std-guard weight w = clip(1 − var/θ1, 0, 1) (θ1 = amp (n,), exponent 1),
+    else w = 1 (no product).  The operations of ``SogpLearner.predict`` (``_guard_weight``,
+    ``mean * w``, ``m0 + mean``, ``np.sqrt``) in the same order, bit for bit.
+    """
+    for t in range(m0.shape[0]):
+        for j in range(m0.shape[1]):
+            v = var[t, j]
+            mu = mean[t, j]
+            if guard:
+                w = 1.0 - v / amp[j]
+                if w < 0.0:
+                    w = 0.0
+                elif w > 1.0:
+                    w = 1.0
+                mu = mu * w
+            tau[t, j] = m0[t, j] + mu
+            std[t, j] = np.sqrt(v)
 
 
 @_jit
