@@ -81,7 +81,6 @@ from mcap.records import (
     Footer,
     Header,
     Message,
-    MessageIndex,
     Metadata,
     MetadataIndex,
     Schema,
@@ -334,6 +333,21 @@ def _record(record: Any) -> bytes:
     return builder.end()
 
 
+_INDEX_HEAD = struct.Struct('<BQHI')  # opcode, record length, channel id, entries length
+
+
+def _message_index_record(channel_id: int, flat: list[int]) -> bytes:
+    """
+    MessageIndex record bytes of one channel from flat [log_time, offset, ...] (ns, bytes).
+
+    The bytes of ``mcap.records.MessageIndex(channel_id, pairs).write`` (test_recording.py
+    compares them) in one ``struct.pack`` and one array conversion instead of two 8-byte
+    writes per message.
+    """
+    body = np.array(flat, dtype='<u8').tobytes()
+    return _INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + len(body), channel_id, len(body)) + body
+
+
 class _ChunkedWriter:
     """
     Minimal chunked MCAP writer (records from ``mcap.records``; messages packed directly).
@@ -353,7 +367,7 @@ class _ChunkedWriter:
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._chunk = bytearray()
-        self._chunk_index: dict[int, list[tuple[int, int]]] = {}
+        self._chunk_index: dict[int, list[int]] = {}  # channel -> [log_time, offset, ...]
         self._chunk_start_ns = 0
         self._chunk_end_ns = 0
         self._chunk_indexes: list[ChunkIndex] = []
@@ -394,7 +408,7 @@ class _ChunkedWriter:
         index = self._chunk_index.get(channel_id)
         if index is None:
             index = self._chunk_index[channel_id] = []
-        index.append((log_time, len(chunk)))
+        index += (log_time, len(chunk))  # flat (log time, offset) pairs
         chunk += _MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), channel_id, sequence,
                                     log_time, publish_time)
         chunk += data
@@ -422,8 +436,8 @@ class _ChunkedWriter:
         offsets: dict[int, int] = {}
         parts = [chunk_bytes]
         pos = start + len(chunk_bytes)
-        for cid, records in self._chunk_index.items():
-            part = _record(MessageIndex(channel_id=cid, records=records))
+        for cid, flat in self._chunk_index.items():
+            part = _message_index_record(cid, flat)
             offsets[cid] = pos
             pos += len(part)
             parts.append(part)

@@ -119,6 +119,33 @@ DiagnosticArray = _T[DIAGNOSTIC_ARRAY]
 DiagnosticStatus = _T['diagnostic_msgs/msg/DiagnosticStatus']
 KeyValue = _T['diagnostic_msgs/msg/KeyValue']
 
+# Direct construction of the message objects the builders make at 1 kHz: an instance whose
+# __dict__ holds the fields in declaration order, ``__msgtype__`` last, exactly what the
+# dataclass constructor makes (test_step_path.py compares them), without its keyword handling.
+_new = object.__new__
+_TIME_T = 'builtin_interfaces/msg/Time'
+_DURATION_T = 'builtin_interfaces/msg/Duration'
+_HEADER_T = 'std_msgs/msg/Header'
+_POINT_T = 'trajectory_msgs/msg/JointTrajectoryPoint'
+_LAYOUT_T = 'std_msgs/msg/MultiArrayLayout'
+
+
+def _make_time(sec: int, nanosec: int) -> Any:
+    t = _new(Time)
+    t.sec = sec
+    t.nanosec = nanosec
+    t.__msgtype__ = _TIME_T
+    return t
+
+
+def _make_header(stamp: Any, frame_id: str) -> Any:
+    h = _new(Header)
+    h.stamp = stamp
+    h.frame_id = frame_id
+    h.__msgtype__ = _HEADER_T
+    return h
+
+
 _NS = 1_000_000_000
 _MAX_STAMP_NS = (2**31) * _NS - 1  # builtin_interfaces/Time.sec is int32
 _EMPTY = np.empty(0, dtype=np.float64)
@@ -203,8 +230,7 @@ def ns_to_time(stamp_ns: int, argname: str = 'stamp_ns') -> Any:
         stamp_ns = int(stamp_ns)
     if not 0 <= stamp_ns <= _MAX_STAMP_NS:
         raise ValueError(f'{argname} must be in [0, 2**31 s) as nanoseconds, got {stamp_ns}')
-    sec, nanosec = divmod(stamp_ns, _NS)
-    return Time(sec=sec, nanosec=nanosec)
+    return _make_time(stamp_ns // _NS, stamp_ns % _NS)
 
 
 def time_to_ns(stamp: Any) -> int:
@@ -290,19 +316,26 @@ def joint_state(
     """
     names_l = _names(names)
     n = len(names_l)
-    header = Header(stamp=ns_to_time(stamp_ns), frame_id=frame_id)
-    return JointState(
-        header=header,
-        name=names_l,
-        position=_vector(position, n, 'position'),
-        velocity=_vector(velocity, n, 'velocity', optional=True),
-        effort=_vector(effort, n, 'effort', optional=True),
-    )
+    stamp = ns_to_time(stamp_ns)
+    pos = _vector(position, n, 'position')
+    vel = _vector(velocity, n, 'velocity', optional=True)
+    eff = _vector(effort, n, 'effort', optional=True)
+    msg = _new(JointState)
+    msg.header = _make_header(stamp, frame_id)
+    msg.name = names_l
+    msg.position = pos
+    msg.velocity = vel
+    msg.effort = eff
+    msg.__msgtype__ = JOINT_STATE
+    return msg
 
 
 def clock(stamp_ns: int) -> Any:
     """Build a ``rosgraph_msgs/msg/Clock`` for simulation time ``stamp_ns`` (ns)."""
-    return Clock(clock=ns_to_time(stamp_ns))
+    msg = _new(Clock)
+    msg.clock = ns_to_time(stamp_ns)
+    msg.__msgtype__ = CLOCK
+    return msg
 
 
 def _matrix(values: Any, k: int, n: int, argname: str) -> np.ndarray | None:
@@ -364,13 +397,27 @@ def joint_trajectory(
     eff = _matrix(efforts, k, n, 'efforts')
     empty = [_EMPTY] * k
     rows = [empty if a is None else list(a) for a in (pos, vel, acc, eff)]  # rows of our copies
-    points = [
-        JointTrajectoryPoint(positions=p, velocities=v, accelerations=a, effort=e,
-                             time_from_start=Duration(sec=t // _NS, nanosec=t % _NS))
-        for p, v, a, e, t in zip(*rows, times.tolist(), strict=True)
-    ]
-    header = Header(stamp=ns_to_time(stamp_ns), frame_id=frame_id)
-    msg = JointTrajectory(header=header, joint_names=names_l, points=points)
+    stamp = ns_to_time(stamp_ns)
+    points = []
+    append = points.append
+    for p, v, a, e, t in zip(*rows, times.tolist(), strict=True):
+        d = _new(Duration)  # as Duration(sec=..., nanosec=...), see _make_time
+        d.sec = t // _NS
+        d.nanosec = t % _NS
+        d.__msgtype__ = _DURATION_T
+        point = _new(JointTrajectoryPoint)
+        point.positions = p
+        point.velocities = v
+        point.accelerations = a
+        point.effort = e
+        point.time_from_start = d
+        point.__msgtype__ = _POINT_T
+        append(point)
+    msg = _new(JointTrajectory)
+    msg.header = _make_header(stamp, frame_id)
+    msg.joint_names = names_l
+    msg.points = points
+    msg.__msgtype__ = JOINT_TRAJECTORY
     # The (K, n) arrays behind the points' rows, for the parser and the CDR writer
     # (`_built_blocks` checks that the points still hold exactly these rows).
     msg.__dict__[_BLOCKS] = (points, tuple(points), tuple(tuple(r) for r in rows),
@@ -417,8 +464,15 @@ def float64_multiarray(values: Any) -> Any:
     """
     if (type(values) is np.ndarray and values.dtype is _F64 and values.ndim == 1
             and _sum_finite(values.tolist())):
-        arr = values.copy()  # fast path of the checks below
-        return Float64MultiArray(layout=MultiArrayLayout(dim=[], data_offset=0), data=arr)
+        layout = _new(MultiArrayLayout)  # fast path of the checks below
+        layout.dim = []
+        layout.data_offset = 0
+        layout.__msgtype__ = _LAYOUT_T
+        msg = _new(Float64MultiArray)
+        msg.layout = layout
+        msg.data = values.copy()
+        msg.__msgtype__ = FLOAT64_MULTIARRAY
+        return msg
     arr = np.array(values, dtype=np.float64)
     if arr.ndim != 1:
         raise ValueError(f'values must have shape (n,), got {arr.shape}')

@@ -185,8 +185,45 @@ def sense(q: np.ndarray, qd: np.ndarray, quantise: bool, inv_resolution: np.ndar
         qd_meas[j] = v
 
 
+@_jit
+def actuate_net_torque(cmd: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                       noise: np.ndarray, use_noise: bool, ripple_sin: np.ndarray,
+                       ripple_amp: np.ndarray, use_ripple: bool, tau_command: np.ndarray,
+                       tau_applied: np.ndarray, qd: np.ndarray, stuck: np.ndarray,
+                       hold: np.ndarray, coef: np.ndarray, inv_vs: float, tau_f: np.ndarray,
+                       tau_net: np.ndarray) -> None:
+    """
+    `actuate` followed by `stick_slip_net_torque` of the first substep, in one call.
+
+    The same operations in the same order as the two kernels called one after the other
+    (the friction of the first substep reads ``tau_applied`` as `actuate` wrote it).
+    """
+    actuate(cmd, lower, upper, noise, use_noise, ripple_sin, ripple_amp, use_ripple,
+            tau_command, tau_applied)
+    stick_slip_net_torque(qd, stuck, hold, coef, inv_vs, tau_applied, tau_f, tau_net)
+
+
+@_jit
+def advance_net_torque(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
+                       stuck: np.ndarray, hold: np.ndarray, tau_f: np.ndarray,
+                       coef: np.ndarray, m_diag: np.ndarray, have_m: bool, new: np.ndarray,
+                       next_substep: bool, inv_vs: float, tau_applied: np.ndarray,
+                       tau_net: np.ndarray) -> int:
+    """
+    Advance one substep and prepare the next substep's torques, in one call.
+
+    `stick_slip_advance`, then (if it advanced and ``next_substep``) the next substep's
+    `stick_slip_net_torque`; returns what `stick_slip_advance` returns.  On -1 (diag M(q)
+    needed, nothing changed) the caller fills ``m_diag`` and calls again.
+    """
+    events = stick_slip_advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new)
+    if events >= 0 and next_substep:
+        stick_slip_net_torque(qd, stuck, hold, coef, inv_vs, tau_applied, tau_f, tau_net)
+    return events
+
+
 def warm_up() -> None:
-    """Compile (or load from the cache) both kernels once per process."""
+    """Compile (or load from the cache) the kernels once per process."""
     global _WARM
     if _WARM or not AVAILABLE:
         return
@@ -201,4 +238,8 @@ def warm_up() -> None:
     actuate(qd, -np.ones(n), np.ones(n), z, True, z, z, True, np.empty(n), np.empty(n))
     sense(q, qd, True, np.ones(n), np.ones(n), True, np.zeros(n), np.zeros(n), 0.5, 2.0,
           np.empty(n), np.empty(n))
+    actuate_net_torque(qd, -np.ones(n), np.ones(n), z, True, z, z, True, np.empty(n),
+                       np.empty(n), qd, stuck, hold, coef, 50.0, tf, net)
+    advance_net_torque(q, qd, qdd, 5e-4, stuck, hold, tf, coef, np.ones(n), True, new, True,
+                       50.0, np.ones(n), net)
     _WARM = True

@@ -128,18 +128,34 @@ class Runner:
     def step(self) -> None:
         """Run one base step at the current time, then advance the clock by ``step_ns``."""
         now = self.now_ns
+        # (the delivery of `_deliver` inlined: one clock reading between two timed calls)
+        perf = time.perf_counter
+        seconds = self.seconds_by_component
+        counts = self.message_counts
+        subscribers = self.subscribers
+        recorder = self.recorder
         for comp in self.components:
             if now % comp.period_ns:
                 continue
-            t0 = time.perf_counter()
+            t0 = perf()
             produced = comp.update(now)
-            self.seconds_by_component[type(comp).__name__] += time.perf_counter() - t0
+            t1 = perf()
+            seconds[type(comp).__name__] += t1 - t0
             for topic, msg in produced:
-                self._deliver(topic, msg, now)
+                counts[topic] += 1
+                if recorder is not None:
+                    recorder.write(topic, msg, now)
+                    t0, t1 = t1, perf()
+                    self.seconds_recording += t1 - t0
+                for sub in subscribers.get(topic, ()):
+                    sub.receive(topic, msg)
+                    t0, t1 = t1, perf()
+                    seconds[type(sub).__name__] += t1 - t0
         self.now_ns = now + self.step_ns
         self.steps_done += 1
 
     def _deliver(self, topic: str, msg: Any, now: int) -> None:
+        """Deliver one message to the recorder and the subscribers (as `step` does)."""
         self.message_counts[topic] += 1
         if self.recorder is not None:
             t0 = time.perf_counter()

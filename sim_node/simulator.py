@@ -555,7 +555,8 @@ class PumaSimulator:
         tau_command = np.empty(n)
         tau_applied = np.empty(n)
         noise = self._zero_n
-        if self._actuator_noise:
+        use_noise, use_ripple = self._actuator_noise, self._ripple
+        if use_noise:
             if self._block_i >= self._act_block.shape[0]:
                 self._act_block = self._act_rng.standard_normal((self._block, n))
                 self._act_block *= self.torque_noise
@@ -563,19 +564,41 @@ class PumaSimulator:
             noise = self._act_block[self._block_i]
             self._block_i += 1
         r = self._ripple_sin
-        if self._ripple:  # numpy's sin, as the numpy path (not the C library's)
+        if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
             np.multiply(self._ripple_gain, q_start, out=r)
             r += self._ripple_phase
             np.sin(r, out=r)
-        plant_kernels.actuate(cmd, self._lower, self.effort_limits, noise,
-                              self._actuator_noise, r, self.torque_ripple, self._ripple,
-                              tau_command, tau_applied)
-        if not (self._actuator_noise or self._ripple):
-            tau_applied = tau_command  # as the numpy path: one array
-        qdd_true = self._stick_slip_substeps(tau_applied)
+        q, qd = self._q, self._qd
+        stuck, hold, coef, inv_vs = self._stuck, self._hold, self._ss_coef, self._ss_inv_vs
+        tau_f, tau_net = self._tau_f, self._tau_net
+        # clamp + noise + ripple and the first substep's friction in one kernel, then per
+        # substep one ABA and one kernel (event rule, integration, the next substep's
+        # friction): the kernels of `_stick_slip_substeps`, fused, in the same order
+        plant_kernels.actuate_net_torque(cmd, self._lower, self.effort_limits, noise, use_noise,
+                                         r, self.torque_ripple, use_ripple, tau_command,
+                                         tau_applied, qd, stuck, hold, coef, inv_vs, tau_f,
+                                         tau_net)
+        if not (use_noise or use_ripple):
+            tau_applied = tau_command  # as the numpy path: one array (the same values)
+        model, data, h, new, m_diag = self.model, self.data, self.h, self._qd_next, \
+            self._m_diag_arr
+        # diag M(q) still cached from an earlier step: the value an event would fetch
+        have_m = self._m_diag is not None and self._step - self._m_diag_step < 10
+        advance, aba = plant_kernels.advance_net_torque, pin.aba
+        last = self.substeps - 1
+        qdd_true = None
+        for s in range(self.substeps):
+            qdd = aba(model, data, q, qd, tau_net)
+            if qdd_true is None:
+                qdd_true = qdd
+            if advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new, s < last,
+                       inv_vs, tau_applied, tau_net) < 0:
+                self._mass_diagonal(q)  # fills m_diag (cached over 10 steps)
+                have_m = True
+                advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, True, new, s < last,
+                        inv_vs, tau_applied, tau_net)
         self._step += 1
         t = self._step * self.dt
-        q, qd = self._q, self._qd
         if not (math.hypot(*qd.tolist()) < self.max_velocity
                 and math.hypot(*q.tolist()) < self.max_position):
             self._diverge(t, q, qd, tau_applied)
@@ -589,11 +612,11 @@ class PumaSimulator:
             qm, qdm = q_new.copy(), qd_new.copy()
         else:
             qm, qdm = q_new, qd_new
-        q_new.flags.writeable = False
-        qd_new.flags.writeable = False
-        qdd_true.flags.writeable = False
-        tau_applied.flags.writeable = False
-        tau_command.flags.writeable = False
+        q_new.setflags(write=False)
+        qd_new.setflags(write=False)
+        qdd_true.setflags(write=False)
+        tau_applied.setflags(write=False)
+        tau_command.setflags(write=False)
         if self._noisy:
             rng = self._rng
             qm = qm + self.position_noise * rng.standard_normal(n)
@@ -612,32 +635,15 @@ class PumaSimulator:
         return self._m_diag
 
     def _stick_slip_substeps(self, tau_applied: np.ndarray) -> np.ndarray:
-        """Integrate one step with stick-slip friction (event rule, class docstring); q̈₀."""
-        if not (self._compiled and plant_kernels.AVAILABLE):
-            return self._stick_slip_substeps_py(tau_applied)
-        # compiled kernels around one ABA per substep (plant_kernels.py): the same operations
-        # as the Python reference below, bit for bit
-        q, qd = self._q, self._qd
-        model, data, h = self.model, self.data, self.h
-        coef, inv_vs = self._ss_coef, self._ss_inv_vs
-        stuck, hold = self._stuck, self._hold
-        tau_f, tau_net, new, m_diag = self._tau_f, self._tau_net, self._qd_next, self._m_diag_arr
-        net_torque, advance = plant_kernels.stick_slip_net_torque, plant_kernels.stick_slip_advance
-        have_m = False
-        qdd_true = None
-        for _ in range(self.substeps):
-            net_torque(qd, stuck, hold, coef, inv_vs, tau_applied, tau_f, tau_net)
-            qdd = pin.aba(model, data, q, qd, tau_net)
-            if qdd_true is None:
-                qdd_true = qdd
-            if advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new) < 0:
-                self._mass_diagonal(q)  # fills m_diag (cached over 10 steps)
-                have_m = True
-                advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, True, new)
-        return qdd_true
+        """
+        Integrate one step with stick-slip friction (event rule, class docstring); q̈₀.
+
+        The numpy path of `step`; `_step_compiled` runs the same substeps on the kernels.
+        """
+        return self._stick_slip_substeps_py(tau_applied)
 
     def _stick_slip_substeps_py(self, tau_applied: np.ndarray) -> np.ndarray:
-        """Python reference of `_stick_slip_substeps` (used without numba; tests compare)."""
+        """Python reference of the substeps (without numba; `_step_compiled` is tested on it)."""
         # Scalar Python per joint: for 6 joints far cheaper than a dozen numpy calls.
         q, qd, buf = self._q, self._qd, self._qdd
         model, data, h = self.model, self.data, self.h
