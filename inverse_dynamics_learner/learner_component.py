@@ -158,6 +158,9 @@ class LearnerComponent:
         self._pending_reference: rm.ParsedTrajectory | None = None
         self._next_diagnostics_ns = 0
         self._last_std = np.full(self.n_joints, np.nan)
+        # predictive std (K, n) of the last answered reference; its mean over the points is
+        # taken when the diagnostics are read (1 Hz), not at every tick
+        self._last_std_rows: np.ndarray | None = None
         self._update_seconds = 0.0
         self._tick_us = np.zeros(TIMING_WINDOW)  # wall time of the last ticks (ring), µs
         self._max_tick_us = 0.0
@@ -322,7 +325,7 @@ class LearnerComponent:
         ref = self._pending_reference
         if ref is not None:
             tau, std = self.learner.predict(ref.positions, ref.velocities, ref.accelerations)
-            self._last_std = np.mean(std, axis=0)
+            self._last_std_rows = np.array(std)  # (a copy: the learner may reuse its array)
             out.append((FEEDFORWARD, rm.joint_trajectory(
                 ref.stamp_ns, self.joint_names, ref.times_from_start_ns, ref.positions,
                 ref.velocities, ref.accelerations, efforts=tau)))
@@ -351,6 +354,9 @@ class LearnerComponent:
                 values['update_time_p50_us'] = float(p50)
                 values['update_time_p99_us'] = float(p99)
             values['update_time_max_us'] = float(self._max_tick_us)
+        if self._last_std_rows is not None:
+            self._last_std = np.mean(self._last_std_rows, axis=0)
+            self._last_std_rows = None
         for j, name in enumerate(self.joint_names):
             values[f'predictive_std/{name}'] = float(self._last_std[j])
         self._drain_joint_states()

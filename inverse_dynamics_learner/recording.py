@@ -634,7 +634,27 @@ class McapRecorder:
             data = self._serialize(msg, ch.typename)
             ch.last_ns = t
             ch.count += 1
-            self._writer.add_message(ch.id, t, data, t, ch.count)
+            w = self._writer
+            chunk = w._chunk
+            if chunk and w._chunk_end_ns <= t:  # (`_ChunkedWriter.add_message` inlined)
+                # (a non-empty chunk: start times unchanged, as t >= the chunk's end time)
+                cid = ch.id
+                index = w._chunk_index.get(cid)
+                if index is None:
+                    w._chunk_index[cid] = [t, len(chunk)]
+                else:
+                    index += (t, len(chunk))
+                w._chunk_end_ns = t
+                chunk += _MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), cid, ch.count, t, t)
+                chunk += data
+                if t > w._end_ns:
+                    w._end_ns = t
+                w._message_count += 1
+                w._counts[cid] += 1
+                if len(chunk) >= w._chunk_size:
+                    w.flush()
+            else:
+                w.add_message(ch.id, t, data, t, ch.count)
             if self._start_ns is None or t < self._start_ns:
                 self._start_ns = t
             if t > self._end_ns:

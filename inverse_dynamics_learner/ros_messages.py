@@ -53,7 +53,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from functools import cache, lru_cache
 from math import isfinite as _isfinite
+from operator import attrgetter
 from operator import is_ as _is
+from operator import lt as _lt
 import struct
 from typing import Any, NamedTuple
 
@@ -400,7 +402,10 @@ def joint_trajectory(
     stamp = ns_to_time(stamp_ns)
     points = []
     append = points.append
+    fields: list[np.ndarray] = []  # every point's four arrays, point by point
+    extend = fields.extend
     for p, v, a, e, t in zip(*rows, times.tolist(), strict=True):
+        extend((p, v, a, e))
         d = _new(Duration)  # as Duration(sec=..., nanosec=...), see _make_time
         d.sec = t // _NS
         d.nanosec = t % _NS
@@ -420,14 +425,14 @@ def joint_trajectory(
     msg.__msgtype__ = JOINT_TRAJECTORY
     # The (K, n) arrays behind the points' rows, for the parser and the CDR writer
     # (`_built_blocks` checks that the points still hold exactly these rows).
-    msg.__dict__[_BLOCKS] = (points, tuple(points), tuple(tuple(r) for r in rows),
-                             (pos, vel, acc, eff))
+    msg.__dict__[_BLOCKS] = (points, tuple(points), tuple(fields), (pos, vel, acc, eff))
     return msg
 
 
 #: attribute of a JointTrajectory built by `joint_trajectory`: its points' source arrays
 _BLOCKS = '_idl_point_blocks'
 _POINT_FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
+_POINT_ARRAYS = attrgetter(*_POINT_FIELDS)
 
 
 def _built_blocks(msg: Any) -> tuple[np.ndarray | None, ...] | None:
@@ -443,15 +448,15 @@ def _built_blocks(msg: Any) -> tuple[np.ndarray | None, ...] | None:
     cache = getattr(msg, '__dict__', {}).get(_BLOCKS)
     if cache is None:
         return None
-    points, point_objs, rows, blocks = cache
+    points, point_objs, fields, blocks = cache
     if msg.points is not points or len(points) != len(point_objs) \
             or not all(map(_is, points, point_objs)):
         return None
-    for attr, field_rows, block in zip(_POINT_FIELDS, rows, blocks, strict=True):
-        if block is not None and field_rows and field_rows[0].base is not block:
+    if not all(map(_is, [x for p in points for x in _POINT_ARRAYS(p)], fields)):
+        return None
+    for first_row, block in zip(fields, blocks, strict=False):  # (the first point's fields)
+        if block is not None and first_row.base is not block:
             return None  # (copy.deepcopy, pickle: the rows are no longer views)
-        if not all(map(_is, [getattr(p, attr) for p in points], field_rows)):
-            return None
     return blocks
 
 
@@ -595,8 +600,22 @@ def parse_joint_state(
     Position and velocity are required; effort too unless ``require_effort=False`` (then an
     empty effort gives ``None``).
     """
-    _check_type(msg, JOINT_STATE)
     want = _expected(expected_names)
+    if type(msg) is JointState and msg.__msgtype__ == JOINT_STATE:  # the checks below, at once
+        stamp = msg.header.stamp
+        sec, nanosec = stamp.sec, stamp.nanosec
+        p, v, e = msg.position, msg.velocity, msg.effort
+        n = len(want)
+        if (type(sec) is int and type(nanosec) is int and 0 <= nanosec < _NS
+                and type(p) is np.ndarray and type(v) is np.ndarray and type(e) is np.ndarray
+                and p.dtype is _F64 and v.dtype is _F64 and e.dtype is _F64
+                and p.shape == v.shape == (n,) and (e.shape == (n,) or (
+                    not require_effort and e.shape == (0,)))
+                and _permutation(tuple(msg.name), want) is None
+                and _sum_finite(p.tolist() + v.tolist() + e.tolist())):
+            return JointStateData(sec * _NS + nanosec, p.copy(), v.copy(),
+                                  e.copy() if e.shape[0] else None)
+    _check_type(msg, JOINT_STATE)
     stamp_ns = time_to_ns(msg.header.stamp)
     perm = _permutation(tuple(msg.name), want)
     n = len(want)
@@ -676,10 +695,11 @@ def _parse_trajectory_fast(msg: Any, want: tuple[str, ...],
         return None
     k, n = len(points), len(want)
     durations = [p.time_from_start for p in points]
-    if not all(0 <= d.nanosec < _NS for d in durations):
+    nanos = [d.nanosec for d in durations]
+    if not (0 <= min(nanos) and max(nanos) < _NS):  # (NaN fails below, as it must)
         return None
-    listed = [d.sec * _NS + d.nanosec for d in durations]
-    if listed[0] < 0 or not all(a < b for a, b in zip(listed, listed[1:], strict=False)):
+    listed = [d.sec * _NS + x for d, x in zip(durations, nanos, strict=True)]
+    if listed[0] < 0 or not all(map(_lt, listed, listed[1:])):
         return None
     out: list[np.ndarray | None] = []
     blocks = _built_blocks(msg)

@@ -102,3 +102,89 @@ def test_builders_make_what_the_message_constructors_make(seed):
     assert _fields(got) == _fields(want)
     assert rm.serialize_cdr(got, rm.JOINT_TRAJECTORY) == bytes(
         rm.TYPESTORE.serialize_cdr(want, rm.JOINT_TRAJECTORY, little_endian=True))
+
+
+def _outcome(fn, *args, **kwargs):
+    """Return a comparable result of ``fn(...)``: the arrays' bytes or the error's reason/text."""
+    try:
+        out = fn(*args, **kwargs)
+    except rm.MessageError as err:
+        return ('error', err.reason, str(err))
+    return tuple(None if x is None else (x if isinstance(x, int) else
+                                         (x.dtype.str, x.shape, x.tobytes())) for x in out)
+
+
+def _joint_state_variants(rng, n):
+    names = [f'j{i}' for i in range(n)]
+    q, qd, tau = (rng.standard_normal(n) for _ in range(3))
+
+    def msg(**over):
+        m = rm.joint_state(int(rng.integers(0, 10**12)), names, q, qd, tau)
+        for key, value in over.items():
+            if key == 'nanosec':
+                m.header.stamp.nanosec = value
+            elif key == 'sec':
+                m.header.stamp.sec = value
+            else:
+                setattr(m, key, value)
+        return m
+
+    bad = np.array(q)
+    bad[n // 2] = np.nan
+    yield msg()
+    yield msg(name=names[::-1])
+    yield msg(name=names[:-1] + ['other'])
+    yield msg(effort=rm._EMPTY)
+    yield msg(velocity=rm._EMPTY)
+    for field in ('position', 'velocity', 'effort'):
+        yield msg(**{field: bad.copy()})
+        yield msg(**{field: np.zeros(n + 1)})
+        yield msg(**{field: np.zeros(n, dtype=np.float32)})
+        yield msg(**{field: [0.5] * n})
+        yield msg(**{field: np.full(n, 1e308)})  # finite values whose sum overflows
+    yield msg(nanosec=10**9)
+    yield msg(sec=np.int64(3))
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_joint_state_parser_fast_path_equals_the_general_path(seed):
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(seed)
+    n = 6
+    names = [f'j{i}' for i in range(n)]
+    for m in _joint_state_variants(rng, n):
+        # the same fields in an object of another class take the general path
+        proxy = SimpleNamespace(**vars(m))
+        for require in (True, False):
+            for want in (names, names[::-1]):
+                fast = _outcome(rm.parse_joint_state, m, want, require_effort=require)
+                general = _outcome(rm.parse_joint_state, proxy, want, require_effort=require)
+                assert fast == general
+
+
+@pytest.mark.parametrize('chunk_size', [200, 5000, 10**6])
+def test_recorder_fast_write_gives_the_bytes_of_the_general_path(tmp_path, chunk_size):
+    rng = np.random.default_rng(chunk_size)
+    names = [f'joint_{i}' for i in range(1, 7)]
+    topics = recording.CONVENTION_TOPICS
+    plan = []
+    t = {'/joint_states': 0, '/clock': 0}
+    for _ in range(400):  # per-topic increasing times, across topics also going back
+        topic = '/joint_states' if rng.random() < 0.6 else '/clock'
+        t[topic] += int(rng.integers(0, 3)) * 1000
+        msg = (rm.joint_state(t[topic], names, *rng.standard_normal((3, 6)))
+               if topic == '/joint_states' else rm.clock(t[topic]))
+        plan.append((topic, msg, t[topic]))
+    files = []
+    for general in (False, True):
+        (tmp_path / str(general)).mkdir()
+        path = tmp_path / str(general) / 'run.mcap'  # (the name is in the metadata)
+        with recording.McapRecorder(path, topics, chunk_size=chunk_size) as rec:
+            for topic, msg, stamp in plan:
+                if general:  # an explicit publish time takes the general path
+                    rec.write(topic, msg, stamp, publish_time_ns=stamp)
+                else:
+                    rec.write(topic, msg, stamp)
+        files.append(path.read_bytes())
+    assert files[0] == files[1]
