@@ -319,9 +319,16 @@ def joint_state(
     names_l = _names(names)
     n = len(names_l)
     stamp = ns_to_time(stamp_ns)
-    pos = _vector(position, n, 'position')
-    vel = _vector(velocity, n, 'velocity', optional=True)
-    eff = _vector(effort, n, 'effort', optional=True)
+    ndarray, f64 = np.ndarray, _F64
+    if (type(position) is ndarray and type(velocity) is ndarray and type(effort) is ndarray
+            and position.dtype is f64 and velocity.dtype is f64 and effort.dtype is f64
+            and position.shape == velocity.shape == effort.shape == (n,)
+            and _sum_finite(position.tolist() + velocity.tolist() + effort.tolist())):
+        pos, vel, eff = position.copy(), velocity.copy(), effort.copy()  # `_vector`'s fast path
+    else:
+        pos = _vector(position, n, 'position')
+        vel = _vector(velocity, n, 'velocity', optional=True)
+        eff = _vector(effort, n, 'effort', optional=True)
     msg = _new(JointState)
     msg.header = _make_header(stamp, frame_id)
     msg.name = names_l
@@ -747,6 +754,11 @@ def parse_float64_multiarray(msg: Any, n: int) -> np.ndarray:
     The layout is ignored (ros2_control convention); the data length must equal ``n``
     and all values must be finite, else :class:`MessageError`.
     """
+    if type(msg) is Float64MultiArray and type(n) is int and n > 0:  # the checks below at once
+        data = msg.data
+        if (msg.__msgtype__ == FLOAT64_MULTIARRAY and type(data) is np.ndarray
+                and data.dtype is _F64 and data.shape == (n,) and _sum_finite(data.tolist())):
+            return data.copy()
     _check_type(msg, FLOAT64_MULTIARRAY)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n <= 0:
         raise ValueError(f'n must be a positive int, got {n!r}')

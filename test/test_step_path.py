@@ -188,3 +188,35 @@ def test_recorder_fast_write_gives_the_bytes_of_the_general_path(tmp_path, chunk
                     rec.write(topic, msg, stamp)
         files.append(path.read_bytes())
     assert files[0] == files[1]
+
+
+def _built(fn, *args):
+    try:
+        return _fields(fn(*args))
+    except ValueError as err:
+        return ('error', str(err))
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_joint_state_builder_and_command_parser_fast_paths_equal_the_general_paths(seed):
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(seed)
+    n = 6
+    names = [f'j{i}' for i in range(n)]
+    good = rng.standard_normal(n)
+    bad = good.copy()
+    bad[seed] = np.inf
+    for q, qd, tau in ((good, good * 2, good * 3), (bad, good, good), (good, bad, good),
+                       (good, good, bad), (good, np.full(n, 1e308), np.full(n, 1e308)),
+                       (good, good[:-1], good), (good, good, good.astype(np.float32))):
+        # lists take the general path (the same checks, the same conversion to float64)
+        assert _built(rm.joint_state, 7, names, q, qd, tau) == \
+            _built(rm.joint_state, 7, names, q.tolist(), qd.tolist(), tau.tolist())
+    for data in (good, bad, good[:-1], good.astype(np.float32), np.full(n, 1e308)):
+        m = rm.Float64MultiArray(layout=rm.MultiArrayLayout(dim=[], data_offset=0), data=data)
+        proxy = SimpleNamespace(**vars(m))  # another class: the general path
+        for count in (n, n - 1):
+            fast, general = (_outcome(lambda x, c: (rm.parse_float64_multiarray(x, c),), x, count)
+                             for x in (m, proxy))
+            assert fast == general
