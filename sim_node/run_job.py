@@ -199,7 +199,10 @@ def run_closed_loop(
     finally:
         signal.signal(signal.SIGINT, previous)
         if recorder is not None:
-            recorder.close()
+            try:
+                loop.runner.flush_recording()  # the runner hands messages over in batches
+            finally:
+                recorder.close()
     if recorder is not None:
         report['mcap'] = {'path': str(out / 'run.mcap'),
                           'bytes': (out / 'run.mcap').stat().st_size}

@@ -34,9 +34,17 @@ The runner plays the part of the ROS graph.  Every component declares the topics
 (``inputs``), the topics it produces (``outputs``) and its update period (``period_ns``); at each
 base step the runner calls ``update(now_ns)`` of every component whose period divides ``now_ns``,
 in the order the components were given, and delivers each produced message at once to every
-component subscribed to its topic (``receive(topic, msg)``) and to the MCAP recorder.  Nothing
-else passes between components, so a run behaves like the ROS graph with zero transport delay
-and a fixed execution order, and is bit-for-bit repeatable.
+component subscribed to its topic (``receive(topic, msg)``).  Nothing else passes between
+components, so a run behaves like the ROS graph with zero transport delay and a fixed execution
+order, and is bit-for-bit repeatable.
+
+The recorder gets every message with its log time, in production order, in batches of
+``record_batch`` messages (the recorder's work then runs in one tight loop per batch instead of
+between the components' work: measurably cheaper per message) and whenever
+:meth:`Runner.flush_recording` is called; :meth:`Runner.run` flushes at its end, and whoever
+steps the runner with :meth:`Runner.step` flushes before closing the recorder (``run_job`` does,
+also on Ctrl-C and errors).  Components must not modify the messages they receive (the
+learner component's queue relies on that too).
 
 Default order per 1 ms step: plant (integrates the last command over the past step, publishes
 ``/joint_states`` and ``/clock``) → controller (publishes the command for the coming step, and
@@ -84,6 +92,7 @@ class Runner:
         components: Components in execution order within a step.
         step_ns: Base step, ns (every component period must be a multiple of it).
         recorder: Optional recorder receiving every message produced.
+        record_batch: Messages handed to the recorder together (>= 1; 1 = each at once).
 
     """
 
@@ -92,9 +101,13 @@ class Runner:
         components: Sequence[Component],
         step_ns: int = 1_000_000,
         recorder: Recorder | None = None,
+        record_batch: int = 64,
     ) -> None:
         if step_ns <= 0:
             raise ValueError(f'step_ns must be > 0, got {step_ns}')
+        if isinstance(record_batch, bool) or not isinstance(record_batch, int) \
+                or record_batch < 1:
+            raise ValueError(f'record_batch must be an int >= 1 (messages), got {record_batch!r}')
         producers: dict[str, str] = {}
         for comp in components:
             if comp.period_ns <= 0 or comp.period_ns % step_ns:
@@ -117,13 +130,43 @@ class Runner:
                 self.subscribers[topic].append(comp)
         self.components = list(components)
         self.step_ns = int(step_ns)
-        self.recorder = recorder
+        self._recorder = recorder
+        self.record_batch = record_batch
+        self._pending: list[tuple[str, Any, int]] = []  # (topic, msg, log time) to record
         self.now_ns = 0
         self.steps_done = 0
         self.message_counts: dict[str, int] = defaultdict(int)
         self.seconds_by_component: dict[str, float] = defaultdict(float)
         self.seconds_recording = 0.0
         self.topics = dict(producers)
+
+    @property
+    def recorder(self) -> Recorder | None:
+        """Return the recorder (assigning another one first hands it what is pending)."""
+        return self._recorder
+
+    @recorder.setter
+    def recorder(self, recorder: Recorder | None) -> None:
+        self.flush_recording()
+        self._recorder = recorder
+
+    def flush_recording(self) -> None:
+        """Hand the messages not yet recorded to the recorder (in production order)."""
+        pending = self._pending
+        if not pending:
+            return
+        self._pending = []
+        t0 = time.perf_counter()
+        write = self._recorder.write  # (messages are only queued while there is a recorder)
+        done = 0
+        try:
+            for topic, msg, log_time in pending:
+                done += 1
+                write(topic, msg, log_time)
+        finally:  # a message the recorder refused is dropped; the ones after it stay queued
+            if done < len(pending):
+                self._pending[:0] = pending[done:]
+            self.seconds_recording += time.perf_counter() - t0
 
     def step(self) -> None:
         """Run one base step at the current time, then advance the clock by ``step_ns``."""
@@ -133,7 +176,7 @@ class Runner:
         seconds = self.seconds_by_component
         counts = self.message_counts
         subscribers = self.subscribers
-        recorder = self.recorder
+        record = self._pending.append if self._recorder is not None else None
         for comp in self.components:
             if now % comp.period_ns:
                 continue
@@ -143,24 +186,24 @@ class Runner:
             seconds[type(comp).__name__] += t1 - t0
             for topic, msg in produced:
                 counts[topic] += 1
-                if recorder is not None:
-                    recorder.write(topic, msg, now)
-                    t0, t1 = t1, perf()
-                    self.seconds_recording += t1 - t0
+                if record is not None:
+                    record((topic, msg, now))
                 for sub in subscribers.get(topic, ()):
                     sub.receive(topic, msg)
                     t0, t1 = t1, perf()
                     seconds[type(sub).__name__] += t1 - t0
+        if len(self._pending) >= self.record_batch:
+            self.flush_recording()
         self.now_ns = now + self.step_ns
         self.steps_done += 1
 
     def _deliver(self, topic: str, msg: Any, now: int) -> None:
-        """Deliver one message to the recorder and the subscribers (as `step` does)."""
+        """Deliver one message to the subscribers and queue it for the recorder."""
         self.message_counts[topic] += 1
-        if self.recorder is not None:
-            t0 = time.perf_counter()
-            self.recorder.write(topic, msg, now)
-            self.seconds_recording += time.perf_counter() - t0
+        if self._recorder is not None:
+            self._pending.append((topic, msg, now))
+            if len(self._pending) >= self.record_batch:
+                self.flush_recording()
         for comp in self.subscribers.get(topic, ()):
             t0 = time.perf_counter()
             comp.receive(topic, msg)
@@ -172,8 +215,15 @@ class Runner:
         on_step: Callable[[Runner], None] | None = None,
         callback_every: int = 1000,
     ) -> None:
-        """Run ``n_steps`` base steps, calling ``on_step(self)`` every ``callback_every`` steps."""
-        for k in range(n_steps):
-            self.step()
-            if on_step is not None and (k + 1) % callback_every == 0:
-                on_step(self)
+        """
+        Run ``n_steps`` base steps, calling ``on_step(self)`` every ``callback_every`` steps.
+
+        Everything produced is with the recorder when this returns (or raises).
+        """
+        try:
+            for k in range(n_steps):
+                self.step()
+                if on_step is not None and (k + 1) % callback_every == 0:
+                    on_step(self)
+        finally:
+            self.flush_recording()

@@ -220,3 +220,61 @@ def test_joint_state_builder_and_command_parser_fast_paths_equal_the_general_pat
             fast, general = (_outcome(lambda x, c: (rm.parse_float64_multiarray(x, c),), x, count)
                              for x in (m, proxy))
             assert fast == general
+
+
+class _Ticker:
+    """Publishes /clock every step and /joint_states every other step; counts what it gets."""
+
+    inputs = {'/joint_states': rm.JOINT_STATE}
+    outputs = {'/clock': rm.CLOCK, '/joint_states': rm.JOINT_STATE}
+    period_ns = 1000
+
+    def __init__(self):
+        self.received = []
+
+    def receive(self, topic, msg):
+        self.received.append((topic, msg))
+
+    def update(self, now_ns):
+        out = [('/clock', rm.clock(now_ns))]
+        if now_ns % 2000 == 0:
+            out.append(('/joint_states', rm.joint_state(now_ns, ['a'], [now_ns * 1e-9])))
+        return out
+
+
+class _ListRecorder:
+    def __init__(self):
+        self.messages = []
+
+    def write(self, topic, msg, log_time_ns):
+        self.messages.append((topic, log_time_ns, rm.serialize(msg)))
+
+
+@pytest.mark.parametrize('batch', [1, 7, 64, 1000])
+def test_runner_records_every_message_in_order_whatever_the_batch(batch):
+    from sim_node.runner import Runner
+
+    runs = []
+    for b in (1, batch):
+        rec = _ListRecorder()
+        ticker = _Ticker()
+        runner = Runner([ticker], step_ns=1000, recorder=rec, record_batch=b)
+        runner.run(101)  # flushes at its end
+        for _ in range(5):  # stepped by hand: flushed on request
+            runner.step()
+        assert len(rec.messages) <= 101 + 51 + 8
+        runner.flush_recording()
+        runs.append((rec.messages, [(t, rm.serialize(m)) for t, m in ticker.received]))
+        assert len(rec.messages) == sum(runner.message_counts.values()) == 106 + 53
+    assert runs[0] == runs[1]
+    # another recorder takes over after what is queued went to the first one
+    first, second = _ListRecorder(), _ListRecorder()
+    runner = Runner([_Ticker()], step_ns=1000, recorder=first, record_batch=batch)
+    for _ in range(3):
+        runner.step()
+    runner.recorder = second
+    runner.run(2)
+    assert [t for _, t, _ in first.messages] == [0, 0, 1000, 2000, 2000]
+    assert [t for _, t, _ in second.messages] == [3000, 4000, 4000]
+    with pytest.raises(ValueError, match='record_batch'):
+        Runner([_Ticker()], step_ns=1000, record_batch=0)
