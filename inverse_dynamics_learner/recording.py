@@ -338,7 +338,7 @@ _INDEX_HEAD = struct.Struct('<BQHI')  # opcode, record length, channel id, entri
 
 def _message_index_record(channel_id: int, flat: list[int]) -> bytes:
     """
-    MessageIndex record bytes of one channel from flat [log_time, offset, ...] (ns, bytes).
+    Return the MessageIndex record of one channel from flat [log_time ns, offset bytes, ...].
 
     The bytes of ``mcap.records.MessageIndex(channel_id, pairs).write`` (test_recording.py
     compares them) in one ``struct.pack`` and one array conversion instead of two 8-byte

@@ -142,7 +142,7 @@ class Runner:
 
     @property
     def recorder(self) -> Recorder | None:
-        """Return the recorder (assigning another one first hands it what is pending)."""
+        """Return the recorder; assigning another one first hands it what is pending."""
         return self._recorder
 
     @recorder.setter

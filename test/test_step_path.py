@@ -243,6 +243,8 @@ class _Ticker:
 
 
 class _ListRecorder:
+    """Keeps what it is given, serialised at once."""
+
     def __init__(self):
         self.messages = []
 
