@@ -53,7 +53,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from functools import cache, lru_cache
 from math import isfinite as _isfinite
+from operator import attrgetter
 from operator import is_ as _is
+from operator import lt as _lt
 import struct
 from typing import Any, NamedTuple
 
@@ -118,6 +120,33 @@ MultiArrayLayout = _T['std_msgs/msg/MultiArrayLayout']
 DiagnosticArray = _T[DIAGNOSTIC_ARRAY]
 DiagnosticStatus = _T['diagnostic_msgs/msg/DiagnosticStatus']
 KeyValue = _T['diagnostic_msgs/msg/KeyValue']
+
+# Direct construction of the message objects the builders make at 1 kHz: an instance whose
+# __dict__ holds the fields in declaration order, ``__msgtype__`` last, exactly what the
+# dataclass constructor makes (test_step_path.py compares them), without its keyword handling.
+_new = object.__new__
+_TIME_T = 'builtin_interfaces/msg/Time'
+_DURATION_T = 'builtin_interfaces/msg/Duration'
+_HEADER_T = 'std_msgs/msg/Header'
+_POINT_T = 'trajectory_msgs/msg/JointTrajectoryPoint'
+_LAYOUT_T = 'std_msgs/msg/MultiArrayLayout'
+
+
+def _make_time(sec: int, nanosec: int) -> Any:
+    t = _new(Time)
+    t.sec = sec
+    t.nanosec = nanosec
+    t.__msgtype__ = _TIME_T
+    return t
+
+
+def _make_header(stamp: Any, frame_id: str) -> Any:
+    h = _new(Header)
+    h.stamp = stamp
+    h.frame_id = frame_id
+    h.__msgtype__ = _HEADER_T
+    return h
+
 
 _NS = 1_000_000_000
 _MAX_STAMP_NS = (2**31) * _NS - 1  # builtin_interfaces/Time.sec is int32
@@ -203,8 +232,7 @@ def ns_to_time(stamp_ns: int, argname: str = 'stamp_ns') -> Any:
         stamp_ns = int(stamp_ns)
     if not 0 <= stamp_ns <= _MAX_STAMP_NS:
         raise ValueError(f'{argname} must be in [0, 2**31 s) as nanoseconds, got {stamp_ns}')
-    sec, nanosec = divmod(stamp_ns, _NS)
-    return Time(sec=sec, nanosec=nanosec)
+    return _make_time(stamp_ns // _NS, stamp_ns % _NS)
 
 
 def time_to_ns(stamp: Any) -> int:
@@ -290,19 +318,33 @@ def joint_state(
     """
     names_l = _names(names)
     n = len(names_l)
-    header = Header(stamp=ns_to_time(stamp_ns), frame_id=frame_id)
-    return JointState(
-        header=header,
-        name=names_l,
-        position=_vector(position, n, 'position'),
-        velocity=_vector(velocity, n, 'velocity', optional=True),
-        effort=_vector(effort, n, 'effort', optional=True),
-    )
+    stamp = ns_to_time(stamp_ns)
+    ndarray, f64 = np.ndarray, _F64
+    if (type(position) is ndarray and type(velocity) is ndarray and type(effort) is ndarray
+            and position.dtype is f64 and velocity.dtype is f64 and effort.dtype is f64
+            and position.shape == velocity.shape == effort.shape == (n,)
+            and _sum_finite(position.tolist() + velocity.tolist() + effort.tolist())):
+        pos, vel, eff = position.copy(), velocity.copy(), effort.copy()  # `_vector`'s fast path
+    else:
+        pos = _vector(position, n, 'position')
+        vel = _vector(velocity, n, 'velocity', optional=True)
+        eff = _vector(effort, n, 'effort', optional=True)
+    msg = _new(JointState)
+    msg.header = _make_header(stamp, frame_id)
+    msg.name = names_l
+    msg.position = pos
+    msg.velocity = vel
+    msg.effort = eff
+    msg.__msgtype__ = JOINT_STATE
+    return msg
 
 
 def clock(stamp_ns: int) -> Any:
     """Build a ``rosgraph_msgs/msg/Clock`` for simulation time ``stamp_ns`` (ns)."""
-    return Clock(clock=ns_to_time(stamp_ns))
+    msg = _new(Clock)
+    msg.clock = ns_to_time(stamp_ns)
+    msg.__msgtype__ = CLOCK
+    return msg
 
 
 def _matrix(values: Any, k: int, n: int, argname: str) -> np.ndarray | None:
@@ -364,23 +406,40 @@ def joint_trajectory(
     eff = _matrix(efforts, k, n, 'efforts')
     empty = [_EMPTY] * k
     rows = [empty if a is None else list(a) for a in (pos, vel, acc, eff)]  # rows of our copies
-    points = [
-        JointTrajectoryPoint(positions=p, velocities=v, accelerations=a, effort=e,
-                             time_from_start=Duration(sec=t // _NS, nanosec=t % _NS))
-        for p, v, a, e, t in zip(*rows, times.tolist(), strict=True)
-    ]
-    header = Header(stamp=ns_to_time(stamp_ns), frame_id=frame_id)
-    msg = JointTrajectory(header=header, joint_names=names_l, points=points)
+    stamp = ns_to_time(stamp_ns)
+    points = []
+    append = points.append
+    fields: list[np.ndarray] = []  # every point's four arrays, point by point
+    extend = fields.extend
+    for p, v, a, e, t in zip(*rows, times.tolist(), strict=True):
+        extend((p, v, a, e))
+        d = _new(Duration)  # as Duration(sec=..., nanosec=...), see _make_time
+        d.sec = t // _NS
+        d.nanosec = t % _NS
+        d.__msgtype__ = _DURATION_T
+        point = _new(JointTrajectoryPoint)
+        point.positions = p
+        point.velocities = v
+        point.accelerations = a
+        point.effort = e
+        point.time_from_start = d
+        point.__msgtype__ = _POINT_T
+        append(point)
+    msg = _new(JointTrajectory)
+    msg.header = _make_header(stamp, frame_id)
+    msg.joint_names = names_l
+    msg.points = points
+    msg.__msgtype__ = JOINT_TRAJECTORY
     # The (K, n) arrays behind the points' rows, for the parser and the CDR writer
     # (`_built_blocks` checks that the points still hold exactly these rows).
-    msg.__dict__[_BLOCKS] = (points, tuple(points), tuple(tuple(r) for r in rows),
-                             (pos, vel, acc, eff))
+    msg.__dict__[_BLOCKS] = (points, tuple(points), tuple(fields), (pos, vel, acc, eff))
     return msg
 
 
 #: attribute of a JointTrajectory built by `joint_trajectory`: its points' source arrays
 _BLOCKS = '_idl_point_blocks'
 _POINT_FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
+_POINT_ARRAYS = attrgetter(*_POINT_FIELDS)
 
 
 def _built_blocks(msg: Any) -> tuple[np.ndarray | None, ...] | None:
@@ -396,15 +455,15 @@ def _built_blocks(msg: Any) -> tuple[np.ndarray | None, ...] | None:
     cache = getattr(msg, '__dict__', {}).get(_BLOCKS)
     if cache is None:
         return None
-    points, point_objs, rows, blocks = cache
+    points, point_objs, fields, blocks = cache
     if msg.points is not points or len(points) != len(point_objs) \
             or not all(map(_is, points, point_objs)):
         return None
-    for attr, field_rows, block in zip(_POINT_FIELDS, rows, blocks, strict=True):
-        if block is not None and field_rows and field_rows[0].base is not block:
+    if not all(map(_is, [x for p in points for x in _POINT_ARRAYS(p)], fields)):
+        return None
+    for first_row, block in zip(fields, blocks, strict=False):  # (the first point's fields)
+        if block is not None and first_row.base is not block:
             return None  # (copy.deepcopy, pickle: the rows are no longer views)
-        if not all(map(_is, [getattr(p, attr) for p in points], field_rows)):
-            return None
     return blocks
 
 
@@ -417,8 +476,15 @@ def float64_multiarray(values: Any) -> Any:
     """
     if (type(values) is np.ndarray and values.dtype is _F64 and values.ndim == 1
             and _sum_finite(values.tolist())):
-        arr = values.copy()  # fast path of the checks below
-        return Float64MultiArray(layout=MultiArrayLayout(dim=[], data_offset=0), data=arr)
+        layout = _new(MultiArrayLayout)  # fast path of the checks below
+        layout.dim = []
+        layout.data_offset = 0
+        layout.__msgtype__ = _LAYOUT_T
+        msg = _new(Float64MultiArray)
+        msg.layout = layout
+        msg.data = values.copy()
+        msg.__msgtype__ = FLOAT64_MULTIARRAY
+        return msg
     arr = np.array(values, dtype=np.float64)
     if arr.ndim != 1:
         raise ValueError(f'values must have shape (n,), got {arr.shape}')
@@ -541,8 +607,22 @@ def parse_joint_state(
     Position and velocity are required; effort too unless ``require_effort=False`` (then an
     empty effort gives ``None``).
     """
-    _check_type(msg, JOINT_STATE)
     want = _expected(expected_names)
+    if type(msg) is JointState and msg.__msgtype__ == JOINT_STATE:  # the checks below, at once
+        stamp = msg.header.stamp
+        sec, nanosec = stamp.sec, stamp.nanosec
+        p, v, e = msg.position, msg.velocity, msg.effort
+        n = len(want)
+        if (type(sec) is int and type(nanosec) is int and 0 <= nanosec < _NS
+                and type(p) is np.ndarray and type(v) is np.ndarray and type(e) is np.ndarray
+                and p.dtype is _F64 and v.dtype is _F64 and e.dtype is _F64
+                and p.shape == v.shape == (n,) and (e.shape == (n,) or (
+                    not require_effort and e.shape == (0,)))
+                and _permutation(tuple(msg.name), want) is None
+                and _sum_finite(p.tolist() + v.tolist() + e.tolist())):
+            return JointStateData(sec * _NS + nanosec, p.copy(), v.copy(),
+                                  e.copy() if e.shape[0] else None)
+    _check_type(msg, JOINT_STATE)
     stamp_ns = time_to_ns(msg.header.stamp)
     perm = _permutation(tuple(msg.name), want)
     n = len(want)
@@ -622,10 +702,11 @@ def _parse_trajectory_fast(msg: Any, want: tuple[str, ...],
         return None
     k, n = len(points), len(want)
     durations = [p.time_from_start for p in points]
-    if not all(0 <= d.nanosec < _NS for d in durations):
+    nanos = [d.nanosec for d in durations]
+    if not (0 <= min(nanos) and max(nanos) < _NS):  # (NaN fails below, as it must)
         return None
-    listed = [d.sec * _NS + d.nanosec for d in durations]
-    if listed[0] < 0 or not all(a < b for a, b in zip(listed, listed[1:], strict=False)):
+    listed = [d.sec * _NS + x for d, x in zip(durations, nanos, strict=True)]
+    if listed[0] < 0 or not all(map(_lt, listed, listed[1:])):
         return None
     out: list[np.ndarray | None] = []
     blocks = _built_blocks(msg)
@@ -673,6 +754,11 @@ def parse_float64_multiarray(msg: Any, n: int) -> np.ndarray:
     The layout is ignored (ros2_control convention); the data length must equal ``n``
     and all values must be finite, else :class:`MessageError`.
     """
+    if type(msg) is Float64MultiArray and type(n) is int and n > 0:  # the checks below at once
+        data = msg.data
+        if (msg.__msgtype__ == FLOAT64_MULTIARRAY and type(data) is np.ndarray
+                and data.dtype is _F64 and data.shape == (n,) and _sum_finite(data.tolist())):
+            return data.copy()
     _check_type(msg, FLOAT64_MULTIARRAY)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n <= 0:
         raise ValueError(f'n must be a positive int, got {n!r}')
