@@ -73,6 +73,45 @@ def _vector(name: str, value: object, n: int | None, *, sign: int = 0) -> np.nda
     return arr
 
 
+def _coefficients(viscous: object, coulomb_pos: object,
+                  coulomb_neg: object) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Validate the coefficients both friction laws share; return (n, b, Tc⁺, Tc⁻).
+
+    b (n,) N·m·s/rad >= 0 fixes n; Tc⁺ (n,) N·m >= 0, Tc⁻ (n,) N·m <= 0 (ValueError naming the
+    field otherwise).
+    """
+    b = _vector('viscous', viscous, None, sign=1)
+    n = b.shape[0]
+    cp = _vector('coulomb_pos', coulomb_pos, n, sign=1)
+    cn = _vector('coulomb_neg', coulomb_neg, n, sign=-1)
+    return n, b, cp, cn
+
+
+def _speed(name: str, value: object, *, positive: bool) -> float:
+    """Return the velocity ``value`` (rad/s) as a finite float > 0 (``positive``) or >= 0."""
+    rel = '>' if positive else '>='
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a number {rel} 0 rad/s, got {value!r}') from None
+    if not math.isfinite(x) or (x <= 0.0 if positive else x < 0.0):
+        raise ValueError(f'{name} must be finite and {rel} 0 rad/s, got {x}')
+    return x
+
+
+def _velocities(qd: object, n: int) -> np.ndarray:
+    """Return ``qd`` as a finite float array (n,) or (N, n) rad/s, or raise ValueError."""
+    v = np.asarray(qd, dtype=float)
+    if v.ndim not in (1, 2) or v.shape[-1] != n:
+        raise ValueError(f'qd must have shape ({n},) or (N, {n}), got {v.shape}')
+    # (n,): one float sum (finite => every entry finite; no overflow warning), else the exact
+    # check
+    if not (v.ndim == 1 and math.isfinite(sum(v.tolist()))) and not np.all(np.isfinite(v)):
+        raise ValueError('qd must be finite')
+    return v
+
+
 class FrictionModel:
     """
     Viscous + asymmetric Coulomb joint friction on the link side, τ_f(q̇) in N·m.
@@ -98,17 +137,8 @@ class FrictionModel:
         velocity_scale: float = 0.05,
     ) -> None:
         """Validate and store the coefficients (see class docstring for units)."""
-        b = _vector('viscous', viscous, None, sign=1)
-        n = b.shape[0]
-        cp = _vector('coulomb_pos', coulomb_pos, n, sign=1)
-        cn = _vector('coulomb_neg', coulomb_neg, n, sign=-1)
-        try:
-            vs = float(velocity_scale)
-        except (TypeError, ValueError):
-            raise ValueError(f'velocity_scale must be a number >= 0 rad/s, '
-                             f'got {velocity_scale!r}') from None
-        if not math.isfinite(vs) or vs < 0.0:
-            raise ValueError(f'velocity_scale must be finite and >= 0 rad/s, got {vs}')
+        n, b, cp, cn = _coefficients(viscous, coulomb_pos, coulomb_neg)
+        vs = _speed('velocity_scale', velocity_scale, positive=False)
         self.n = n
         self.viscous = b
         self.coulomb_pos = cp
@@ -137,11 +167,7 @@ class FrictionModel:
 
     def torque(self, qd: np.ndarray) -> np.ndarray:
         """Friction torque τ_f for joint velocities ``qd`` (n,) or (N, n) rad/s, same shape N·m."""
-        v = np.asarray(qd, dtype=float)
-        if v.ndim not in (1, 2) or v.shape[-1] != self.n:
-            raise ValueError(f'qd must have shape ({self.n},) or (N, {self.n}), got {v.shape}')
-        if not (v.ndim == 1 and math.isfinite(np.dot(v, v))) and not np.all(np.isfinite(v)):
-            raise ValueError('qd must be finite')
+        v = _velocities(qd, self.n)
         if self._inv_vs > 0.0:
             s = np.tanh(v * self._inv_vs)
         else:
@@ -221,23 +247,14 @@ class StickSlipFriction:
         stribeck_velocity: float = 0.02,
     ) -> None:
         """Validate and store the coefficients (see class docstring for units)."""
-        b = _vector('viscous', viscous, None, sign=1)
-        n = b.shape[0]
-        cp = _vector('coulomb_pos', coulomb_pos, n, sign=1)
-        cn = _vector('coulomb_neg', coulomb_neg, n, sign=-1)
+        n, b, cp, cn = _coefficients(viscous, coulomb_pos, coulomb_neg)
         ratio = np.array(stiction_ratio, dtype=float)
         if ratio.ndim == 0:
             ratio = np.full(n, float(ratio))
         if ratio.shape != (n,) or not np.all(np.isfinite(ratio)) or np.any(ratio < 1.0):
             raise ValueError(f'stiction_ratio must be >= 1 (Ts/Tc), scalar or ({n},), '
                              f'got {ratio.tolist()}')
-        try:
-            vs = float(stribeck_velocity)
-        except (TypeError, ValueError):
-            raise ValueError(f'stribeck_velocity must be a number > 0 rad/s, '
-                             f'got {stribeck_velocity!r}') from None
-        if not math.isfinite(vs) or vs <= 0.0:
-            raise ValueError(f'stribeck_velocity must be finite and > 0 rad/s, got {vs}')
+        vs = _speed('stribeck_velocity', stribeck_velocity, positive=True)
         self.n = n
         self.viscous = b
         self.coulomb_pos = cp
@@ -279,11 +296,7 @@ class StickSlipFriction:
         At q̇ = 0 exactly this returns 0: the sticking torque is a constraint force that only
         the simulator can compute.
         """
-        v = np.asarray(qd, dtype=float)
-        if v.ndim not in (1, 2) or v.shape[-1] != self.n:
-            raise ValueError(f'qd must have shape ({self.n},) or (N, {self.n}), got {v.shape}')
-        if not np.all(np.isfinite(v)):
-            raise ValueError('qd must be finite')
+        v = _velocities(qd, self.n)
         s = np.sign(v)
         tc = self._half_diff * s + self._half_sum * np.abs(s)
         return tc * (1.0 + self._rm1 * np.exp(-(v * self._inv_vs) ** 2)) + self.viscous * v

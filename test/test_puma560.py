@@ -328,3 +328,52 @@ def test_shipped_urdf_is_up_to_date_and_cli_writes_it(params, tmp_path) -> None:
     out = tmp_path / 'x' / 'p.urdf'
     assert main(['--output', str(out)]) == 0
     assert out.read_text(encoding='utf-8') == text
+
+
+@pytest.mark.parametrize('cls', ['FrictionModel', 'StickSlipFriction'])
+def test_both_friction_laws_reject_bad_shared_input_with_the_same_messages(cls: str) -> None:
+    # the two classes share one validation of b, Tc⁺, Tc⁻ and of qd: the messages name the
+    # field, the expected form and the value, the same for both laws
+    from sim_node.friction import StickSlipFriction
+    law = {'FrictionModel': FrictionModel, 'StickSlipFriction': StickSlipFriction}[cls]
+    cases = [
+        (([-1.0], [0.0], [0.0]), 'viscous must be >= 0 (N·m or N·m·s/rad), got [-1.0]'),
+        (([1.0], [0.1], [0.1]), 'coulomb_neg must be <= 0 N·m, got [0.1]'),
+        (([1.0, 1.0], [0.1], [-0.1, -0.1]), 'coulomb_pos must have shape (2,), got (1,)'),
+        (([1.0], [np.nan], [-0.1]), 'coulomb_pos must be finite, got [nan]'),
+    ]
+    for args, message in cases:
+        with pytest.raises(ValueError) as err:
+            law(*args)
+        assert str(err.value) == message
+    f = law([1.0, 2.0], [0.1, 0.2], [-0.1, -0.2])
+    for bad, message in ((np.ones(3), 'qd must have shape (2,) or (N, 2), got (3,)'),
+                         (np.ones((4, 3)), 'qd must have shape (2,) or (N, 2), got (4, 3)'),
+                         (np.array([np.inf, 0.0]), 'qd must be finite'),
+                         (np.array([[0.0, 1.0], [np.nan, 0.0]]), 'qd must be finite'),
+                         (np.array([1e200, 1e200]), None)):  # (its square overflows; finite)
+        if message is None:
+            with np.errstate(over='ignore'):  # (the Stribeck term's square overflows)
+                assert np.all(np.isfinite(f(bad)))
+            continue
+        with pytest.raises(ValueError) as err:
+            f(bad)
+        assert str(err.value) == message
+
+
+def test_friction_speed_parameters_keep_their_messages() -> None:
+    from sim_node.friction import StickSlipFriction
+    args = ([1.0], [0.1], [-0.1])
+    for value, message in ((-1.0, 'velocity_scale must be finite and >= 0 rad/s, got -1.0'),
+                           ('x', "velocity_scale must be a number >= 0 rad/s, got 'x'"),
+                           (math.inf, 'velocity_scale must be finite and >= 0 rad/s, got inf')):
+        with pytest.raises(ValueError) as err:
+            FrictionModel(*args, velocity_scale=value)
+        assert str(err.value) == message
+    assert FrictionModel(*args, velocity_scale=0.0).velocity_scale == 0.0  # >= 0: 0 allowed
+    for value, message in ((0.0, 'stribeck_velocity must be finite and > 0 rad/s, got 0.0'),
+                           (None, 'stribeck_velocity must be a number > 0 rad/s, got None'),
+                           (math.nan, 'stribeck_velocity must be finite and > 0 rad/s, got nan')):
+        with pytest.raises(ValueError) as err:
+            StickSlipFriction(*args, stribeck_velocity=value)
+        assert str(err.value) == message
