@@ -222,6 +222,27 @@ def advance_net_torque(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
     return events
 
 
+def fast_entry(kernel: Any, *example: Any) -> Any:
+    """
+    Return ``kernel``'s compiled entry point for the argument types of ``example``.
+
+    Calling a numba dispatcher resolves the type of every argument first (≈ 0.05–0.1 µs per
+    argument, ≈ 0.8 µs of a 15-argument kernel call); the entry point compiled for one
+    signature skips that and only unboxes.  It does **not** check the types: the caller must
+    pass exactly the types of ``example`` (float64 C-contiguous arrays of the same ndim, bool,
+    float) on every call.  Returns ``kernel`` itself (the checked dispatcher, or the plain
+    Python function without numba) when no entry point can be had.
+    """
+    if not AVAILABLE or not isinstance(kernel, numba.core.dispatcher.Dispatcher):
+        return kernel
+    try:
+        kernel(*example)  # compiles (or loads) the specialisation for these types
+        sig = tuple(numba.typeof(a) for a in example)
+        return kernel.overloads[sig].entry_point
+    except Exception:  # noqa: BLE001 - an internal of numba moved: the checked call
+        return kernel
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) the kernels once per process."""
     global _WARM

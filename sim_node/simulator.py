@@ -47,7 +47,7 @@ Example::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import math
 
 import numpy as np
@@ -105,6 +105,37 @@ class SimState:
     qd_start: np.ndarray
     tau_command: np.ndarray
     effort_measured: np.ndarray
+
+
+_STATE_SETTERS = tuple(getattr(SimState, f.name).__set__ for f in fields(SimState))
+_new_object = object.__new__
+
+
+def _make_state(time: float, step: int, q: np.ndarray, qd: np.ndarray, q_measured: np.ndarray,
+                qd_measured: np.ndarray, qdd_true: np.ndarray, tau_applied: np.ndarray,
+                q_start: np.ndarray, qd_start: np.ndarray, tau_command: np.ndarray,
+                effort_measured: np.ndarray) -> SimState:
+    """
+    Return ``SimState(time, step, q, ...)`` without the frozen dataclass's ``__init__``.
+
+    The same object (fields set through the slots' descriptors, which the frozen
+    ``__setattr__`` does not guard): ≈ 2 µs instead of ≈ 3.5 µs per step.
+    """
+    st = _new_object(SimState)
+    s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = _STATE_SETTERS
+    s0(st, time)
+    s1(st, step)
+    s2(st, q)
+    s3(st, qd)
+    s4(st, q_measured)
+    s5(st, qd_measured)
+    s6(st, qdd_true)
+    s7(st, tau_applied)
+    s8(st, q_start)
+    s9(st, qd_start)
+    s10(st, tau_command)
+    s11(st, effort_measured)
+    return st
 
 
 def _positive(name: str, value: float) -> float:
@@ -330,7 +361,40 @@ class PumaSimulator:
         self._zero_n = np.zeros(n)
         self._ripple_sin = np.zeros(n)
         self._keep = 1.0 - self._vel_alpha
+        self._upper = lim  # (private references: the types the kernels were bound for)
+        self._ripple_amp = ripple
+        if self._compiled:
+            self._bind_kernels()
         self.reset(np.zeros(n))
+
+    def _bind_kernels(self) -> None:
+        """
+        Bind the kernels' entry points for the types `_step_compiled` passes (no dispatch).
+
+        Every array `_step_compiled` hands them is a float64 (bool: ``stuck``) C-contiguous
+        array of this simulator's (the command is made contiguous first), every flag a bool
+        and every scale a float, as in these scratch arguments; `plant_kernels.fast_entry`
+        falls back to the checked dispatcher when it cannot bind.
+        """
+        n = self.n
+
+        def z() -> np.ndarray:
+            return np.zeros(n)
+
+        def b() -> np.ndarray:
+            return np.zeros(n, dtype=bool)
+
+        coef, inv_vs, h = self._ss_coef.copy(), float(self._ss_inv_vs), float(self.h)
+        assert coef.flags.c_contiguous and coef.dtype == np.float64
+        self._k_actuate = plant_kernels.fast_entry(
+            plant_kernels.actuate_net_torque, z(), z(), z(), z(), True, z(), z(), True, z(),
+            z(), z(), b(), z(), coef, inv_vs, z(), z())
+        self._k_advance = plant_kernels.fast_entry(
+            plant_kernels.advance_net_torque, z(), z(), z(), h, b(), z(), z(), coef, z(), True,
+            z(), True, inv_vs, z(), z())
+        self._k_sense = plant_kernels.fast_entry(
+            plant_kernels.sense, z(), z(), True, z(), z(), True, z(), z(), float(self._keep),
+            float(self._vel_gain), z(), z())
 
     # ------------------------------------------------------------------ state
     def _checked(self, name: str, x: object) -> np.ndarray:
@@ -523,9 +587,9 @@ class PumaSimulator:
         else:
             qm, qdm = q_new, qd_new
         effort = self._effort(tau_command, tau_applied)
-        self._state = SimState(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
-                               tau_applied, q_start, qd_start, tau_command, effort)
-        return self._state
+        self._state = st = _make_state(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
+                                       tau_applied, q_start, qd_start, tau_command, effort)
+        return st
 
     def _diverge(self, t: float, q: np.ndarray, qd: np.ndarray, tau_applied: np.ndarray) -> None:
         """Record why the state blew up and raise `SimulationDivergedError`."""
@@ -574,17 +638,18 @@ class PumaSimulator:
         # clamp + noise + ripple and the first substep's friction in one kernel, then per
         # substep one ABA and one kernel (event rule, integration, the next substep's
         # friction): the kernels of `_stick_slip_substeps`, fused, in the same order
-        plant_kernels.actuate_net_torque(cmd, self._lower, self.effort_limits, noise, use_noise,
-                                         r, self.torque_ripple, use_ripple, tau_command,
-                                         tau_applied, qd, stuck, hold, coef, inv_vs, tau_f,
-                                         tau_net)
+        if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
+            cmd = cmd.copy()
+        self._k_actuate(cmd, self._lower, self._upper, noise, use_noise, r, self._ripple_amp,
+                        use_ripple, tau_command, tau_applied, qd, stuck, hold, coef, inv_vs,
+                        tau_f, tau_net)
         if not (use_noise or use_ripple):
             tau_applied = tau_command  # as the numpy path: one array (the same values)
         model, data, h, new, m_diag = self.model, self.data, self.h, self._qd_next, \
             self._m_diag_arr
         # diag M(q) still cached from an earlier step: the value an event would fetch
         have_m = self._m_diag is not None and self._step - self._m_diag_step < 10
-        advance, aba = plant_kernels.advance_net_torque, pin.aba
+        advance, aba = self._k_advance, pin.aba
         last = self.substeps - 1
         qdd_true = None
         for s in range(self.substeps):
@@ -605,9 +670,9 @@ class PumaSimulator:
         q_new, qd_new = q.copy(), qd.copy()
         if self._sensing:  # (before the read-only flags: the kernel's compiled signature)
             qm, qdm = np.empty(n), np.empty(n)
-            plant_kernels.sense(q_new, qd_new, self._quantise, self._inv_resolution,
-                                self.encoder_resolution, self._drive_velocity, self._q_counted,
-                                self._v_filtered, self._keep, self._vel_gain, qm, qdm)
+            self._k_sense(q_new, qd_new, self._quantise, self._inv_resolution,
+                          self.encoder_resolution, self._drive_velocity, self._q_counted,
+                          self._v_filtered, self._keep, self._vel_gain, qm, qdm)
         elif self._noisy:
             qm, qdm = q_new.copy(), qd_new.copy()
         else:
@@ -622,9 +687,9 @@ class PumaSimulator:
             qm = qm + self.position_noise * rng.standard_normal(n)
             qdm = qdm + self.velocity_noise * rng.standard_normal(n)
         effort = self._effort(tau_command, tau_applied)
-        self._state = SimState(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
-                               tau_applied, q_start, qd_start, tau_command, effort)
-        return self._state
+        self._state = st = _make_state(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
+                                       tau_applied, q_start, qd_start, tau_command, effort)
+        return st
 
     def _mass_diagonal(self, q: np.ndarray) -> list[float]:
         """Return diag M(q) (kg·m²) as a list, re-evaluated at most every 10 steps."""

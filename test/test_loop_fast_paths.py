@@ -263,6 +263,7 @@ def test_compiled_plant_step_is_bit_for_bit_the_numpy_path(sensing):
                   np.array([0.3, -0.2, 0.3, 0.5, -0.5, 0.4]))
         sims.append(sim)
     assert sims[0]._compiled and not sims[1]._compiled
+    assert sims[0]._k_advance is not plant_kernels.advance_net_torque  # bound entry points
     rbd = RigidBodyDynamics(model)
     breakaway = StickSlipFriction.from_parameters(params).static_pos
     fields = ('q', 'qd', 'q_measured', 'qd_measured', 'qdd_true', 'tau_applied', 'q_start',
@@ -273,12 +274,54 @@ def test_compiled_plant_step_is_bit_for_bit_the_numpy_path(sensing):
             tau = tau + 1.5 * breakaway * np.sin(np.arange(6) + k * 0.004)
         if k % 500 == 7:
             tau = tau + 10.0 * params.effort_limits  # clamped
+        if k % 3 == 0:  # a strided command (the entry points take contiguous arrays only)
+            tau = np.repeat(tau, 2)[::2]
+            assert not tau.flags.c_contiguous
         a, b = (s.step(tau) for s in sims)
         assert a.time == b.time and a.step == b.step
         for name in fields:
             assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (k, name)
             assert getattr(a, name).flags.writeable == getattr(b, name).flags.writeable
     assert np.array_equal(sims[0].stuck, sims[1].stuck)
+
+
+@pytest.mark.skipif(not plant_kernels.AVAILABLE, reason='numba not importable')
+def test_kernel_entry_points_compute_what_the_dispatchers_compute():
+    rng = np.random.default_rng(5)
+
+    def args(seed_arrays):
+        q, qd, inv_res, res, qc, vf = (a.copy() for a in seed_arrays)
+        return [q, qd, True, inv_res, res, True, qc, vf, 0.25, 3.0, np.empty(4), np.empty(4)]
+
+    seed = [rng.normal(size=4) for _ in range(6)]
+    fast = plant_kernels.fast_entry(plant_kernels.sense, *args(seed))
+    assert fast is not plant_kernels.sense
+    a, b = args(seed), args(seed)
+    fast(*a)
+    plant_kernels.sense(*b)
+    for x, y in zip(a, b, strict=True):
+        if isinstance(x, np.ndarray):
+            assert x.tobytes() == y.tobytes()
+    # fallbacks: a plain function, or examples the kernel cannot take, give the checked call
+
+    def plain(x):
+        return x
+    assert plant_kernels.fast_entry(plain, 1.0) is plain
+    assert plant_kernels.fast_entry(plant_kernels.sense, 'q') is plant_kernels.sense
+
+
+def test_fast_state_constructor_builds_the_dataclass_state():
+    import dataclasses
+
+    from sim_node.simulator import _make_state, SimState
+    values = [0.25, 7] + [np.full(3, float(k)) for k in range(10)]
+    fast, ref = _make_state(*values), SimState(*values)
+    assert type(fast) is SimState
+    for f in dataclasses.fields(SimState):
+        assert getattr(fast, f.name) is getattr(ref, f.name)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.time = 1.0
+    assert dataclasses.replace(fast, step=8).step == 8 and repr(fast) == repr(ref)
 
 
 @pytest.mark.parametrize('source', ['position', 'velocity'])
