@@ -186,15 +186,26 @@ class PlantComponent:
 
     def update(self, now_ns: int) -> list[tuple[str, Any]]:
         """Integrate over the past step (if any) and publish the state due at ``now_ns``."""
-        if self._last_update_ns is not None:
-            if now_ns - self._last_update_ns != self.period_ns:
+        last = self._last_update_ns
+        if last is not None:
+            if now_ns - last != self.period_ns:
                 raise ValueError(
                     f'now_ns must advance by one period ({self.period_ns} ns): got {now_ns} '
-                    f'after {self._last_update_ns}'
+                    f'after {last}'
                 )
-            if self.command_latency_steps:
-                self._apply_due_commands(self._last_update_ns)
-            state = self.simulator.step(self._current_command(now_ns))
+            latency = self.command_latency_steps
+            if latency:
+                pending = self._pending
+                if pending and pending[0][0] <= last - latency * self.period_ns:
+                    self._apply_due_commands(last)
+            # the current command (`_current_command`'s common case inline: a fresh command)
+            received = self._command_time_ns
+            if received is not None and now_ns - received <= self.command_timeout_ns:
+                self._timed_out = False
+                tau = self._command
+            else:
+                tau = self._current_command(now_ns)
+            state = self.simulator.step(tau)
             q, qd, effort = state.q_measured, state.qd_measured, state.effort_measured
         else:
             state = self.simulator.state

@@ -155,6 +155,41 @@ def test_cross_correlation_of_command_and_motion_shifts_by_the_latency() -> None
     assert _lag_of_motion(0.001, 0.001) == base + 2
 
 
+@pytest.mark.parametrize('latency_steps', [0, 2])
+def test_applied_command_follows_latency_gaps_and_timeout(latency_steps: int) -> None:
+    # commands arrive at irregular steps (bursts, gaps longer than the 3 ms timeout); the
+    # setpoint of every step is checked against a direct model of the schedule: the newest
+    # command received at or before k − 1 − L acts over [k − 1, k] ms (received at r, it acts
+    # from r + L and times out 3 ms after that), else zero torque
+    sim = PumaSimulator(_zero_gravity_model(), None, effort_source='commanded')
+    sim.reset(Q0)
+    plant = PlantComponent(sim, NAMES, command_timeout=0.003,
+                           command_latency=latency_steps * 1e-3)
+    rng = np.random.default_rng(4)
+    arrives = rng.random(400) < 0.6
+    arrives[100:110] = False  # a gap beyond the timeout
+    u = rng.normal(0.0, 1.0, (400, 6))
+    received: list[tuple[int, np.ndarray]] = []
+    timeouts = 0
+    for k in range(400):
+        plant.update(k * MS)
+        if k:
+            start = k - 1
+            due = [(r, c) for r, c in received if r <= start - latency_steps]
+            want = np.zeros(6)
+            if due:
+                r, c = due[-1]
+                if k - (r + latency_steps) <= 3:
+                    want = c
+                else:
+                    timeouts += 1
+            np.testing.assert_array_equal(sim.state.tau_command, want, err_msg=str(k))
+        if arrives[k]:
+            plant.receive('/effort_controller/commands', rm.float64_multiarray(u[k]))
+            received.append((k, u[k]))
+    assert plant.timeouts == timeouts > 10
+
+
 def test_stamps_are_measurement_times_and_effort_is_the_delayed_clamped_command() -> None:
     sim = PumaSimulator(MODEL, None, effort_limits=PARAMS.effort_limits,
                         torque_noise=0.3, effort_source='commanded')
