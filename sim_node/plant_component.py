@@ -205,7 +205,8 @@ class PlantComponent:
                 tau = self._command
             else:
                 tau = self._current_command(now_ns)
-            state = self.simulator.step(tau)
+            # (parsed commands and the zeros are float64 (n,) and finite: no second check)
+            state = self.simulator.step_valid(tau)
             q, qd, effort = state.q_measured, state.qd_measured, state.effort_measured
         else:
             state = self.simulator.state

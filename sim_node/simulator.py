@@ -542,6 +542,24 @@ class PumaSimulator:
             raise ValueError(f'tau must be finite, got {cmd.tolist()}')
         if self._compiled:
             return self._step_compiled(cmd)
+        return self._step_numpy(cmd)
+
+    def step_valid(self, tau: np.ndarray) -> SimState:
+        """
+        `step` for a command the caller has already validated: float64 (n,) N·m, all finite.
+
+        The plant component's path (its commands are parsed, or its own zeros): skips
+        `step`'s conversion and checks, nothing else (a diverged simulator still refuses).
+        """
+        if self._diverged is not None:
+            raise SimulationDivergedError(f'simulation already diverged: {self._diverged}; '
+                                          'call reset()')
+        if self._compiled:
+            return self._step_compiled(tau)
+        return self._step_numpy(tau)
+
+    def _step_numpy(self, cmd: np.ndarray) -> SimState:
+        """Run the numpy path of `step` (``cmd`` checked, float64 (n,) N·m)."""
         tau_command = np.maximum(cmd, self._lower)
         np.minimum(tau_command, self.effort_limits, out=tau_command)
         q_start, qd_start = self._state.q, self._state.qd

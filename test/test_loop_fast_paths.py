@@ -310,6 +310,41 @@ def test_kernel_entry_points_compute_what_the_dispatchers_compute():
     assert plant_kernels.fast_entry(plant_kernels.sense, 'q') is plant_kernels.sense
 
 
+@pytest.mark.parametrize('compiled', [True, False])
+def test_step_of_a_validated_command_is_step(compiled):
+    # the plant component's `step_valid` (no second conversion and check) gives the states
+    # `step` gives, and refuses to go on after a blow-up as `step` does
+    from sim_node.simulator import SimulationDivergedError
+    params = default_puma560()
+    model = build_model(params)
+    sims = []
+    for _ in range(2):
+        sim = PumaSimulator(model, StickSlipFriction.from_parameters(params), seed=1,
+                            gear_ratios=params.gear_ratios, effort_limits=np.full(6, 1e6),
+                            encoder_counts=1000.0, velocity_source='drive',
+                            torque_noise=0.2, torque_ripple=0.3, ripple_cycles=3.0,
+                            max_velocity=8.0)
+        sim._compiled = compiled and plant_kernels.AVAILABLE
+        sim.reset(np.array([0.0, 0.8, -3.0, 0.1, 0.7, 0.0]))
+        sims.append(sim)
+    rbd = RigidBodyDynamics(model)
+    rng = np.random.default_rng(9)
+    for k in range(400):
+        tau = rbd.gravity(sims[0].state.q) + rng.normal(0.0, 3.0, 6)
+        a, b = sims[0].step(tau), sims[1].step_valid(tau)
+        assert a.time == b.time
+        for name in ('q', 'qd', 'q_measured', 'qd_measured', 'qdd_true', 'tau_applied',
+                     'tau_command', 'effort_measured'):
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (k, name)
+    push = np.array([0, 0, 0, 0, 0, 500.0])
+    for step in (sims[0].step, sims[1].step_valid):
+        with pytest.raises(SimulationDivergedError, match='joint_'):
+            for _ in range(1000):
+                step(push)
+        with pytest.raises(SimulationDivergedError, match='reset'):
+            step(push)
+
+
 def test_fast_state_constructor_builds_the_dataclass_state():
     import dataclasses
 
