@@ -60,7 +60,7 @@ from typing import Any
 from inverse_dynamics_learner import ros_messages as rm
 import numpy as np
 import pinocchio as pin
-from sim_node import control_kernels
+from sim_node import control_kernels, plant_kernels
 from sim_node.trajectories import JointTrajectory
 
 LOGGER = logging.getLogger(__name__)
@@ -140,6 +140,7 @@ class ControllerComponent:
         self.trajectory = trajectory
         self._n_samples = int(trajectory.n_samples)
         self._origin_ns = 0  # time of the trajectory's sample 0
+        self._window_times: dict[int, np.ndarray] = {}  # /reference relative times, ns
         self._next: tuple[JointTrajectory, int] | None = None  # scheduled switch
         self.joint_names = list(joint_names)
         self.n_joints = n
@@ -170,11 +171,23 @@ class ControllerComponent:
         # the PD(+FF) laws on the compiled kernel (bit for bit the numpy expressions below)
         self._compiled = control_kernels.AVAILABLE and control != 'computed_torque'
         self._zero_n = np.zeros(n)
+        self._pd = control_kernels.pd_command
+        self._pd_traj: JointTrajectory | None = None  # the trajectory `_pd` is bound for
         if self._compiled:  # compile for these arrays now (read-only tables), not in the loop
             scratch = np.empty(n)
             control_kernels.pd_command(trajectory.q, trajectory.qd, 0, scratch, scratch,
                                        self.kp, self.kd, self._zero_n, False, self._neg_limits,
                                        self.effort_limits, np.empty(n), np.empty(n))
+            if all(a.dtype == np.float64 and a.flags.c_contiguous
+                   for a in (trajectory.q, trajectory.qd, self.kp, self.kd, lim)):
+                # the entry point for exactly these types (no per-argument dispatch): used
+                # while this trajectory is followed, with the C-contiguous float64 (n,)
+                # joint states and feedforward rows `receive` stores
+                self._pd = plant_kernels.fast_entry(
+                    control_kernels.pd_command, trajectory.q, trajectory.qd, 0, scratch,
+                    scratch, self.kp, self.kd, self._zero_n, False, self._neg_limits,
+                    self.effort_limits, np.empty(n), np.empty(n))
+                self._pd_traj = trajectory
 
     # ------------------------------------------------------------------ inputs
     def receive(self, topic: str, msg: Any) -> None:
@@ -185,12 +198,18 @@ class ControllerComponent:
                 if self._last_js_stamp is not None and data.stamp_ns <= self._last_js_stamp:
                     raise rm.MessageError('stamp', 'joint state stamp did not increase')
                 self._last_js_stamp = data.stamp_ns
-                self._q, self._qd = data.position, data.velocity
+                q, qd = data.position, data.velocity
+                if not (q.flags.c_contiguous and qd.flags.c_contiguous):  # (never, parsed)
+                    q, qd = np.ascontiguousarray(q), np.ascontiguousarray(qd)
+                self._q, self._qd = q, qd
             elif topic == FEEDFORWARD:
                 ff = rm.parse_joint_trajectory(msg, self.joint_names,
                                                require=('positions', 'efforts'))
                 base = ff.stamp_ns
-                for t, eff in zip(ff.times_from_start_ns.tolist(), ff.efforts, strict=True):
+                efforts = ff.efforts
+                if not efforts.flags.c_contiguous:  # (rows: C-contiguous (n,) for the kernel)
+                    efforts = np.ascontiguousarray(efforts)
+                for t, eff in zip(ff.times_from_start_ns.tolist(), efforts, strict=True):
                     self._ff[base + t] = eff
                 self._ff_oldest = min(self._ff)
             else:
@@ -234,10 +253,20 @@ class ControllerComponent:
         traj, origin = self.trajectory, self._origin_ns
         if self._next is not None and first >= self._next[1]:
             traj, origin = self._next  # the window lies after the scheduled switch
-        ks = np.arange(first // step, last // step)
-        idx = (ks - origin // step) % traj.n_samples
-        q, qd, qdd = traj.q[idx], traj.qd[idx], traj.qdd[idx]
-        times = ks * step - now_ns
+        k0, count = first // step, (last - first) // step
+        # relative times (first − now) + i·step: the same for every window but the first
+        # (now is a multiple of the step); the builder copies them and the rows
+        times = self._window_times.get(first - now_ns)
+        if times is None:
+            times = np.arange(count, dtype=np.int64) * step + (first - now_ns)
+            self._window_times[first - now_ns] = times
+        i0 = (k0 - origin // step) % traj.n_samples
+        if i0 + count <= traj.n_samples:  # the window does not wrap: row slices, no gather
+            q, qd, qdd = traj.q[i0:i0 + count], traj.qd[i0:i0 + count], \
+                traj.qdd[i0:i0 + count]
+        else:
+            idx = (np.arange(k0, k0 + count) - origin // step) % traj.n_samples
+            q, qd, qdd = traj.q[idx], traj.qd[idx], traj.qdd[idx]
         return rm.joint_trajectory(now_ns, self.joint_names, times, q, qd, qdd)
 
     def update(self, now_ns: int) -> list[tuple[str, Any]]:
@@ -273,7 +302,8 @@ class ControllerComponent:
                 self._missing_logged = True
         if self._compiled:
             e, tau = np.empty(self.n_joints), np.empty(self.n_joints)
-            control_kernels.pd_command(
+            kernel = self._pd if traj is self._pd_traj else control_kernels.pd_command
+            kernel(
                 traj.q, traj.qd, i, self._q, self._qd, self.kp, self.kd,
                 self._zero_n if tau_ff is None else tau_ff, tau_ff is not None,
                 self._neg_limits, self.effort_limits, e, tau)

@@ -41,7 +41,7 @@ from sim_node.plant_component import PlantComponent
 from sim_node.puma560 import build_model, default_puma560, JOINT_NAMES, PUMA_EFFORT_LIMITS
 from sim_node.run_job import run_closed_loop
 from sim_node.simulator import PumaSimulator
-from sim_node.trajectories import asterisk_joint_trajectory
+from sim_node.trajectories import asterisk_joint_trajectory, JointTrajectory
 from sim_node.worlds import override_strings
 
 NAMES = list(JOINT_NAMES)
@@ -142,3 +142,40 @@ def test_plant_rejects_bad_commands_and_times_out_to_zero_torque():
         else:  # older than the 5 ms timeout: zero torque
             np.testing.assert_array_equal(effort, np.zeros(6))
     assert plant.timeouts == 4
+
+
+def test_reference_windows_are_the_trajectory_samples_at_their_times():
+    # /reference from the window slices (and the gather where a window wraps around the
+    # cycle, N = 37 samples is no multiple of the 10-step window), through a scheduled
+    # trajectory switch, against the samples at each point's absolute time
+    rng = np.random.default_rng(3)
+    trajs = [JointTrajectory(*(rng.normal(size=(37, 6)) for _ in range(3)), dt=1e-3),
+             JointTrajectory(*(rng.normal(size=(23, 6)) for _ in range(3)), dt=1e-3)]
+    ctrl = ControllerComponent(trajs[0], NAMES, 'pd', PD_KP, PD_KD, PUMA_EFFORT_LIMITS)
+    switch_ns = 150_000_000
+    ctrl.switch_trajectory(trajs[1], switch_ns)
+    ctrl.receive('/joint_states', rm.joint_state(0, NAMES, np.zeros(6), np.zeros(6)))
+    wrapped = 0
+    for k in range(300):
+        now = k * 1_000_000
+        out = dict(ctrl.update(now))
+        if now % 10_000_000:
+            assert '/reference' not in out
+            continue
+        ref = rm.parse_joint_trajectory(out['/reference'], NAMES,
+                                        require=('positions', 'velocities', 'accelerations'))
+        assert ref.stamp_ns == now
+        first = 0 if now == 0 else 10_000_000
+        np.testing.assert_array_equal(ref.times_from_start_ns,
+                                      np.arange(first, 20_000_000, 1_000_000))
+        for t_rel, q, qd, qdd in zip(ref.times_from_start_ns, ref.positions, ref.velocities,
+                                     ref.accelerations, strict=True):
+            t = now + int(t_rel)
+            traj, origin = (trajs[1], switch_ns) if t >= switch_ns else (trajs[0], 0)
+            i = ((t - origin) // 1_000_000) % traj.n_samples
+            assert q.tobytes() == traj.q[i].tobytes() and qd.tobytes() == traj.qd[i].tobytes()
+            assert qdd.tobytes() == traj.qdd[i].tobytes()
+        i0 = ((now + first - (switch_ns if now + first >= switch_ns else 0)) // 1_000_000) \
+            % (23 if now + first >= switch_ns else 37)
+        wrapped += i0 + len(ref.positions) > (23 if now + first >= switch_ns else 37)
+    assert wrapped >= 5  # the gather path ran too

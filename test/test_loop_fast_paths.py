@@ -55,7 +55,7 @@ from sim_node.puma560 import (
     RigidBodyDynamics,
 )
 from sim_node.simulator import PumaSimulator
-from sim_node.trajectories import asterisk_joint_trajectory
+from sim_node.trajectories import asterisk_joint_trajectory, JointTrajectory
 
 NAMES = [f'joint_{i + 1}' for i in range(3)]
 
@@ -389,13 +389,20 @@ def test_reused_fit_of_a_steady_rate_is_bit_for_bit_a_fresh_fit(source):
 
 @pytest.mark.skipif(not control_kernels.AVAILABLE, reason='numba not importable')
 @pytest.mark.parametrize('control', ['pd_feedforward', 'pd'])
-def test_compiled_controller_law_is_bit_for_bit_the_numpy_path(control):
+@pytest.mark.parametrize('layout', ['C', 'F'])
+def test_compiled_controller_law_is_bit_for_bit_the_numpy_path(control, layout):
     traj = asterisk_joint_trajectory(build_model(default_puma560()), n_rays=2)
+    if layout == 'F':  # tables in Fortran order: the checked dispatcher, not the entry point
+        traj = JointTrajectory(*(np.asfortranarray(a) for a in (traj.q, traj.qd, traj.qdd)),
+                               dt=traj.dt)
+        assert not traj.q.flags.c_contiguous
     names = list(JOINT_NAMES)
     ctrls = [ControllerComponent(traj, names, control, PD_KP, PD_KD, PUMA_EFFORT_LIMITS)
              for _ in range(2)]
     ctrls[1]._compiled = False
     assert ctrls[0]._compiled
+    assert (ctrls[0]._pd_traj is traj) == (layout == 'C')
+    assert (ctrls[0]._pd is control_kernels.pd_command) == (layout == 'F')
     rng = np.random.default_rng(8)
     seen_clamp = seen_missing = False
     for k in range(3000):
