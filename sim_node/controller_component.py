@@ -288,8 +288,9 @@ class ControllerComponent:
         if self.control == 'pd':
             tau_ff = None  # feedforward ignored
         oldest = self._ff_oldest  # a lower bound of the stored times (None: nothing stored)
-        if oldest == now_ns:
-            self._ff_oldest = oldest = now_ns + 1  # the keys left are all > now_ns
+        if oldest == now_ns:  # the oldest point was now's: the exact bound of the rest
+            # (min of the <= 2 windows stored; the bound now + 1 ns made every next step scan)
+            self._ff_oldest = oldest = min(ff) if ff else None
         # Drop feedforward points that are already in the past.
         if oldest is not None and oldest < now_ns:
             for t in [t for t in ff if t < now_ns]:

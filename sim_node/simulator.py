@@ -704,7 +704,9 @@ class PumaSimulator:
             rng = self._rng
             qm = qm + self.position_noise * rng.standard_normal(n)
             qdm = qdm + self.velocity_noise * rng.standard_normal(n)
-        effort = self._effort(tau_command, tau_applied)
+        source = self.effort_source  # (`_effort`'s first two cases inline)
+        effort = tau_command if source == 'commanded' else (
+            tau_applied if source == 'applied' else self._effort(tau_command, tau_applied))
         self._state = st = _make_state(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
                                        tau_applied, q_start, qd_start, tau_command, effort)
         return st

@@ -179,3 +179,32 @@ def test_reference_windows_are_the_trajectory_samples_at_their_times():
             % (23 if now + first >= switch_ns else 37)
         wrapped += i0 + len(ref.positions) > (23 if now + first >= switch_ns else 37)
     assert wrapped >= 5  # the gather path ran too
+
+
+def test_feedforward_store_keeps_exactly_the_future_points(short_trajectory):
+    # windows at irregular times (some late, some missing, some points off the 1 ms grid):
+    # after every step the store holds exactly the points later than now, its lower bound is
+    # <= all of them, and the point of now was used when there was one
+    ctrl = _controller(short_trajectory)
+    ctrl.receive('/joint_states', rm.joint_state(0, NAMES, np.zeros(6), np.zeros(6)))
+    rng = np.random.default_rng(6)
+    want: dict[int, np.ndarray] = {}
+    for k in range(600):
+        now = k * 1_000_000
+        if k % 10 == 0 and rng.random() < 0.8:
+            offs = np.arange(10, dtype=np.int64) * 1_000_000 + (
+                500_000 if rng.random() < 0.2 else 0)
+            stamp = now + int(rng.integers(-3, 8)) * 1_000_000 if k else 0
+            eff = rng.normal(size=(10, 6))
+            ctrl.receive('/feedforward', rm.joint_trajectory(
+                stamp, NAMES, offs, np.zeros((10, 6)), efforts=eff))
+            for t, e in zip((stamp + offs).tolist(), eff, strict=True):
+                want[t] = e
+        ctrl.update(now)
+        used = want.pop(now, None)
+        assert (ctrl.last_tau_ff is None) == (used is None), k
+        if used is not None:
+            assert ctrl.last_tau_ff.tobytes() == used.tobytes()
+        want = {t: e for t, e in want.items() if t > now}
+        assert set(ctrl._ff) == set(want), k
+        assert ctrl._ff_oldest is None if not want else ctrl._ff_oldest <= min(want)
