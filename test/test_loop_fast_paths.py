@@ -55,7 +55,7 @@ from sim_node.puma560 import (
     RigidBodyDynamics,
 )
 from sim_node.simulator import PumaSimulator
-from sim_node.trajectories import asterisk_joint_trajectory
+from sim_node.trajectories import asterisk_joint_trajectory, JointTrajectory
 
 NAMES = [f'joint_{i + 1}' for i in range(3)]
 
@@ -263,6 +263,7 @@ def test_compiled_plant_step_is_bit_for_bit_the_numpy_path(sensing):
                   np.array([0.3, -0.2, 0.3, 0.5, -0.5, 0.4]))
         sims.append(sim)
     assert sims[0]._compiled and not sims[1]._compiled
+    assert sims[0]._k_advance is not plant_kernels.advance_net_torque  # bound entry points
     rbd = RigidBodyDynamics(model)
     breakaway = StickSlipFriction.from_parameters(params).static_pos
     fields = ('q', 'qd', 'q_measured', 'qd_measured', 'qdd_true', 'tau_applied', 'q_start',
@@ -273,12 +274,89 @@ def test_compiled_plant_step_is_bit_for_bit_the_numpy_path(sensing):
             tau = tau + 1.5 * breakaway * np.sin(np.arange(6) + k * 0.004)
         if k % 500 == 7:
             tau = tau + 10.0 * params.effort_limits  # clamped
+        if k % 3 == 0:  # a strided command (the entry points take contiguous arrays only)
+            tau = np.repeat(tau, 2)[::2]
+            assert not tau.flags.c_contiguous
         a, b = (s.step(tau) for s in sims)
         assert a.time == b.time and a.step == b.step
         for name in fields:
             assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (k, name)
             assert getattr(a, name).flags.writeable == getattr(b, name).flags.writeable
     assert np.array_equal(sims[0].stuck, sims[1].stuck)
+
+
+@pytest.mark.skipif(not plant_kernels.AVAILABLE, reason='numba not importable')
+def test_kernel_entry_points_compute_what_the_dispatchers_compute():
+    rng = np.random.default_rng(5)
+
+    def args(seed_arrays):
+        q, qd, inv_res, res, qc, vf = (a.copy() for a in seed_arrays)
+        return [q, qd, True, inv_res, res, True, qc, vf, 0.25, 3.0, np.empty(4), np.empty(4)]
+
+    seed = [rng.normal(size=4) for _ in range(6)]
+    fast = plant_kernels.fast_entry(plant_kernels.sense, *args(seed))
+    assert fast is not plant_kernels.sense
+    a, b = args(seed), args(seed)
+    fast(*a)
+    plant_kernels.sense(*b)
+    for x, y in zip(a, b, strict=True):
+        if isinstance(x, np.ndarray):
+            assert x.tobytes() == y.tobytes()
+    # fallbacks: a plain function, or examples the kernel cannot take, give the checked call
+
+    def plain(x):
+        return x
+    assert plant_kernels.fast_entry(plain, 1.0) is plain
+    assert plant_kernels.fast_entry(plant_kernels.sense, 'q') is plant_kernels.sense
+
+
+@pytest.mark.parametrize('compiled', [True, False])
+def test_step_of_a_validated_command_is_step(compiled):
+    # the plant component's `step_valid` (no second conversion and check) gives the states
+    # `step` gives, and refuses to go on after a blow-up as `step` does
+    from sim_node.simulator import SimulationDivergedError
+    params = default_puma560()
+    model = build_model(params)
+    sims = []
+    for _ in range(2):
+        sim = PumaSimulator(model, StickSlipFriction.from_parameters(params), seed=1,
+                            gear_ratios=params.gear_ratios, effort_limits=np.full(6, 1e6),
+                            encoder_counts=1000.0, velocity_source='drive',
+                            torque_noise=0.2, torque_ripple=0.3, ripple_cycles=3.0,
+                            max_velocity=8.0)
+        sim._compiled = compiled and plant_kernels.AVAILABLE
+        sim.reset(np.array([0.0, 0.8, -3.0, 0.1, 0.7, 0.0]))
+        sims.append(sim)
+    rbd = RigidBodyDynamics(model)
+    rng = np.random.default_rng(9)
+    for k in range(400):
+        tau = rbd.gravity(sims[0].state.q) + rng.normal(0.0, 3.0, 6)
+        a, b = sims[0].step(tau), sims[1].step_valid(tau)
+        assert a.time == b.time
+        for name in ('q', 'qd', 'q_measured', 'qd_measured', 'qdd_true', 'tau_applied',
+                     'tau_command', 'effort_measured'):
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (k, name)
+    push = np.array([0, 0, 0, 0, 0, 500.0])
+    for step in (sims[0].step, sims[1].step_valid):
+        with pytest.raises(SimulationDivergedError, match='joint_'):
+            for _ in range(1000):
+                step(push)
+        with pytest.raises(SimulationDivergedError, match='reset'):
+            step(push)
+
+
+def test_fast_state_constructor_builds_the_dataclass_state():
+    import dataclasses
+
+    from sim_node.simulator import _make_state, SimState
+    values = [0.25, 7] + [np.full(3, float(k)) for k in range(10)]
+    fast, ref = _make_state(*values), SimState(*values)
+    assert type(fast) is SimState
+    for f in dataclasses.fields(SimState):
+        assert getattr(fast, f.name) is getattr(ref, f.name)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.time = 1.0
+    assert dataclasses.replace(fast, step=8).step == 8 and repr(fast) == repr(ref)
 
 
 @pytest.mark.parametrize('source', ['position', 'velocity'])
@@ -311,13 +389,20 @@ def test_reused_fit_of_a_steady_rate_is_bit_for_bit_a_fresh_fit(source):
 
 @pytest.mark.skipif(not control_kernels.AVAILABLE, reason='numba not importable')
 @pytest.mark.parametrize('control', ['pd_feedforward', 'pd'])
-def test_compiled_controller_law_is_bit_for_bit_the_numpy_path(control):
+@pytest.mark.parametrize('layout', ['C', 'F'])
+def test_compiled_controller_law_is_bit_for_bit_the_numpy_path(control, layout):
     traj = asterisk_joint_trajectory(build_model(default_puma560()), n_rays=2)
+    if layout == 'F':  # tables in Fortran order: the checked dispatcher, not the entry point
+        traj = JointTrajectory(*(np.asfortranarray(a) for a in (traj.q, traj.qd, traj.qdd)),
+                               dt=traj.dt)
+        assert not traj.q.flags.c_contiguous
     names = list(JOINT_NAMES)
     ctrls = [ControllerComponent(traj, names, control, PD_KP, PD_KD, PUMA_EFFORT_LIMITS)
              for _ in range(2)]
     ctrls[1]._compiled = False
     assert ctrls[0]._compiled
+    assert (ctrls[0]._pd_traj is traj) == (layout == 'C')
+    assert (ctrls[0]._pd is control_kernels.pd_command) == (layout == 'F')
     rng = np.random.default_rng(8)
     seen_clamp = seen_missing = False
     for k in range(3000):
