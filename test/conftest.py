@@ -38,3 +38,33 @@ import os
 
 for _var in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):
     os.environ.setdefault(_var, '1')
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def nlml_phases(monkeypatch):
+    """
+    Count NLML evaluations ('evaluations') and the phases run of them ('phases').
+
+    Wraps ``NLMLObjective.phases`` (every evaluation, called or run ahead phase by phase); the
+    counts are a dict the test reads before and after the calls it checks.
+    """
+    import inverse_dynamics_learner.nlml as nlml_module
+
+    calls = {'evaluations': 0, 'phases': 0}
+    original = nlml_module.NLMLObjective.phases
+
+    def counting(self, log_params):
+        calls['evaluations'] += 1
+        inner = original(self, log_params)
+        while True:
+            calls['phases'] += 1
+            try:
+                next(inner)
+            except StopIteration as stop:
+                return stop.value
+            yield
+
+    monkeypatch.setattr(nlml_module.NLMLObjective, 'phases', counting)
+    return calls

@@ -95,28 +95,8 @@ def test_adaptation_lowers_objective_and_test_error(kernel_type: str) -> None:
         assert np.argmax(adapter.kernel.length_scales) == 3
 
 
-def _count_phases(monkeypatch) -> dict[str, int]:
-    """Count NLML evaluations ('evaluations') and the phases run of them ('phases')."""
-    calls = {'evaluations': 0, 'phases': 0}
-    original = nlml_module.NLMLObjective.phases
-
-    def counting(self, log_params):
-        calls['evaluations'] += 1
-        inner = original(self, log_params)
-        while True:
-            calls['phases'] += 1
-            try:
-                next(inner)
-            except StopIteration as stop:
-                return stop.value
-            yield
-
-    monkeypatch.setattr(nlml_module.NLMLObjective, 'phases', counting)
-    return calls
-
-
-def test_at_most_one_nlml_evaluation_per_step(monkeypatch) -> None:
-    calls = _count_phases(monkeypatch)
+def test_at_most_one_nlml_evaluation_per_step(nlml_phases) -> None:
+    calls = nlml_phases
     X, y = _data(40, seed=2)
     adapter = HyperparameterAdapter(make_kernel('ard', 4, **POOR_GUESS), 0.0, lambda: (X, y))
     phases = set()
@@ -132,12 +112,12 @@ def test_at_most_one_nlml_evaluation_per_step(monkeypatch) -> None:
 
 @pytest.mark.parametrize('kernel_type,compiled', [('ard', True), ('ard', False), ('se', None)])
 def test_split_evaluations_take_the_same_path_one_phase_per_step(
-        monkeypatch, kernel_type: str, compiled: bool | None) -> None:
+        nlml_phases, kernel_type: str, compiled: bool | None) -> None:
     # The split adapter evaluates each segment's point ahead, one phase per step: the same
     # points, values and accepted parameters as the unsplit one (bit for bit), in more steps.
     if compiled and not sogp_kernels.AVAILABLE:
         pytest.skip('numba not installed')
-    calls = _count_phases(monkeypatch)
+    calls = nlml_phases
     X, y = _data(40, seed=3)
     kernel = make_kernel(kernel_type, 4, **POOR_GUESS)
 

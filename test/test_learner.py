@@ -163,24 +163,9 @@ def test_round_robin_tick_advances_one_joint_per_tick():
     assert [a.n_steps for a in learner._adapters] == [1, 1]
 
 
-def test_split_evaluations_bound_a_tick_to_one_nlml_phase_and_still_adapt(monkeypatch):
+def test_split_evaluations_bound_a_tick_to_one_nlml_phase_and_still_adapt(nlml_phases):
     # learning at 1 kHz: a tick per sample, each tick at most one phase of one NLML evaluation
-    import inverse_dynamics_learner.nlml as nlml_module
-
-    original = nlml_module.NLMLObjective.phases
-    count = {'phases': 0}
-
-    def counting(self, log_params):
-        inner = original(self, log_params)
-        while True:
-            count['phases'] += 1
-            try:
-                next(inner)
-            except StopIteration as stop:
-                return stop.value
-            yield
-
-    monkeypatch.setattr(nlml_module.NLMLObjective, 'phases', counting)
+    count = nlml_phases
     (Q, QD, QDD, T), test = _data(1500, seed=5)
     options = {'length_scale': 5.0, 'amplitude': 0.01, 'noise': 1.0, 'replay_size': 0}
     split = SogpLearner(N_J, _prior, adapter_options={'split_evaluations': True}, **options)

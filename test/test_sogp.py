@@ -260,14 +260,20 @@ def test_rebuild_with_new_hyperparameters_equals_exact_gp_on_the_basis():
     np.testing.assert_allclose(v, ve, rtol=1e-7, atol=1e-9)
 
 
-def test_loss_of_definiteness_is_logged_and_repaired(caplog):
-    rng = np.random.default_rng(2)
+def _eight_bv_gp(seed: int) -> tuple[SparseOnlineGP, np.ndarray]:
+    """Return a 3-input ARD SOGP with 8 samples of sum(sin x) as BVs, and their inputs (8, 3)."""
+    rng = np.random.default_rng(seed)
     d = 3
-    kern, amp, w = _ard(d, rng, 0.2, 0.5)
+    kern, _, _ = _ard(d, rng, 0.2, 0.5)
     gp = SparseOnlineGP(kern, 0.05, d, max_basis=10, tolerance=0.0, duplicate_tolerance=0.0)
     X = rng.uniform(-2, 2, (8, d))
     for i in range(8):
         gp.observe(X[i], float(np.sin(X[i]).sum()))
+    return gp, X
+
+
+def test_loss_of_definiteness_is_logged_and_repaired(caplog):
+    gp, X = _eight_bv_gp(2)
     good_mean = gp.predict(X)[0]
     gp._Q[0] *= -1.0  # simulate numerical breakdown of the inverse Gram matrix
     with caplog.at_level(logging.WARNING, logger='inverse_dynamics_learner.sogp'):
@@ -288,13 +294,7 @@ def test_loss_of_definiteness_is_logged_and_repaired(caplog):
 def test_definiteness_check_flags_an_eigenvalue_beyond_its_tolerance(caplog, delta, flagged):
     # C built in Q's eigenbasis with one eigenvalue +delta·tol (−C has −delta·tol): the check
     # (Cholesky factorisations) must agree with the eigenvalues, on both sides of the tolerance
-    rng = np.random.default_rng(5)
-    d = 3
-    kern, _, _ = _ard(d, rng, 0.2, 0.5)
-    gp = SparseOnlineGP(kern, 0.05, d, max_basis=10, tolerance=0.0, duplicate_tolerance=0.0)
-    X = rng.uniform(-2, 2, (8, d))
-    for i in range(8):
-        gp.observe(X[i], float(np.sin(X[i]).sum()))
+    gp, _ = _eight_bv_gp(5)
     idx = np.flatnonzero(gp._active[0])
     Qa = 0.5 * (gp._Q[0][np.ix_(idx, idx)] + gp._Q[0][np.ix_(idx, idx)].T)
     q, V = np.linalg.eigh(Qa)
