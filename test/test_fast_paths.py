@@ -42,6 +42,7 @@ from inverse_dynamics_learner import ros_messages as rm
 import numpy as np
 import pinocchio as pin
 import pytest
+from stubs import general_parse_joint_trajectory
 
 RNG = np.random.default_rng(7)
 
@@ -98,15 +99,6 @@ def test_fast_cdr_falls_back_on_unusual_fields():
     assert bytes(rm.serialize_cdr(diag, rm.DIAGNOSTIC_ARRAY)) == _rosbags(diag)
 
 
-def _general(msg, names, require):
-    saved = rm._parse_trajectory_fast
-    rm._parse_trajectory_fast = lambda *args: None
-    try:
-        return rm.parse_joint_trajectory(msg, names, require=require)
-    finally:
-        rm._parse_trajectory_fast = saved
-
-
 @pytest.mark.parametrize('trial', range(10))
 def test_vectorised_trajectory_parser_equals_general_path(trial):
     n, k = 6, int(RNG.integers(1, 12))
@@ -117,7 +109,7 @@ def test_vectorised_trajectory_parser_equals_general_path(trial):
                               np.cumsum(RNG.integers(1, 10**6, size=k)), *fields)
     want = list(RNG.permutation(names)) if trial % 2 else names
     fast = rm.parse_joint_trajectory(msg, want)
-    slow = _general(msg, want, ('positions',))
+    slow = general_parse_joint_trajectory(msg, want, ('positions',))
     assert fast.stamp_ns == slow.stamp_ns
     for a, b in zip(fast[1:], slow[1:], strict=True):
         if b is None:
@@ -146,7 +138,7 @@ def test_vectorised_trajectory_parser_rejects_like_general_path(edit, reason):
     with pytest.raises(rm.MessageError) as fast:
         rm.parse_joint_trajectory(msg, names)
     with pytest.raises(rm.MessageError) as slow:
-        _general(msg, names, ('positions',))
+        general_parse_joint_trajectory(msg, names, ('positions',))
     assert fast.value.reason == slow.value.reason == reason
     assert str(fast.value) == str(slow.value)
 

@@ -36,32 +36,9 @@ from inverse_dynamics_learner.acceleration import AccelerationEstimator, SampleE
 from inverse_dynamics_learner.learner_component import JOINT_STATES, LearnerComponent
 import numpy as np
 import pytest
+from stubs import RecordingLearner
 
 NAMES = [f'joint_{i + 1}' for i in range(2)]
-
-
-class RecordingLearner:
-    """Learner protocol stub that records the samples it is given."""
-
-    n_joints = 2
-
-    def __init__(self):
-        self.samples = []
-
-    def observe(self, q, qd, qdd, tau):
-        self.samples.append((np.copy(q), np.copy(qd), np.copy(qdd), np.copy(tau)))
-
-    def tick(self):
-        pass
-
-    def predict(self, q, qd, qdd):
-        return np.zeros_like(q), np.zeros_like(q)
-
-    def diagnostics(self):
-        return {'learner': 'stub'}
-
-    def reset(self):
-        self.samples.clear()
 
 
 def _send(comp, stamps_s, accel=(2.0, -1.0)):

@@ -56,32 +56,9 @@ from sim_node.puma560 import (
 )
 from sim_node.simulator import PumaSimulator
 from sim_node.trajectories import asterisk_joint_trajectory, JointTrajectory
+from stubs import general_parse_joint_trajectory, RecordingLearner
 
 NAMES = [f'joint_{i + 1}' for i in range(3)]
-
-
-class _Stub:
-    """Learner protocol stub recording the samples it is given."""
-
-    n_joints = 3
-
-    def __init__(self):
-        self.samples = []
-
-    def observe(self, q, qd, qdd, tau):
-        self.samples.append(np.concatenate([q, qd, qdd, tau]))
-
-    def tick(self):
-        pass
-
-    def predict(self, q, qd, qdd):
-        return np.zeros_like(q), np.zeros_like(q)
-
-    def diagnostics(self):
-        return {'learner': 'stub'}
-
-    def reset(self):
-        self.samples.clear()
 
 
 def _states(rng, count, start_ns=0, step_ns=1_000_000):
@@ -135,7 +112,7 @@ def test_push_many_rejects_bad_batches_and_leaves_the_buffer_unchanged():
 
 
 def _component():
-    return LearnerComponent(_Stub(), NAMES, update_rate_hz=100.0, sample_window=0.012,
+    return LearnerComponent(RecordingLearner(3), NAMES, update_rate_hz=100.0, sample_window=0.012,
                             sample_min_messages=8, report_timing=False)
 
 
@@ -437,15 +414,6 @@ def _rosbags_cdr(msg):
     return bytes(rm.TYPESTORE.serialize_cdr(msg, msg.__msgtype__, little_endian=True))
 
 
-def _general_parse(msg, names, require):
-    saved = rm._parse_trajectory_fast
-    rm._parse_trajectory_fast = lambda *args: None
-    try:
-        return rm.parse_joint_trajectory(msg, names, require=require)
-    finally:
-        rm._parse_trajectory_fast = saved
-
-
 def _edits():
     """Return changes made to a built trajectory after building (each must be seen)."""
     def write_in_place(m):
@@ -499,7 +467,7 @@ def test_built_trajectory_fast_paths_see_every_later_change(edit):
     assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == _rosbags_cdr(msg)
     require = ('positions', 'velocities', 'accelerations')
     try:
-        want = _general_parse(msg, NAMES, require)
+        want = general_parse_joint_trajectory(msg, NAMES, require)
     except rm.MessageError as err:
         with pytest.raises(rm.MessageError) as got:
             rm.parse_joint_trajectory(msg, NAMES, require=require)

@@ -1,0 +1,66 @@
+# Copyright 2026 Inverse dynamics learner maintainers
+#
+# Redistribution and use in source and binary forms, with or without
+# modification, are permitted provided that the following conditions are met:
+#
+#    * Redistributions of source code must retain the above copyright
+#      notice, this list of conditions and the following disclaimer.
+#
+#    * Redistributions in binary form must reproduce the above copyright
+#      notice, this list of conditions and the following disclaimer in the
+#      documentation and/or other materials provided with the distribution.
+#
+#    * Neither the name of the Inverse dynamics learner maintainers nor the names of its
+#      contributors may be used to endorse or promote products derived from
+#      this software without specific prior written permission.
+#
+# THIS SOFTWARE IS PROVIDED BY THE COPYRIGHT HOLDERS AND CONTRIBUTORS "AS IS"
+# AND ANY EXPRESS OR IMPLIED WARRANTIES, INCLUDING, BUT NOT LIMITED TO, THE
+# IMPLIED WARRANTIES OF MERCHANTABILITY AND FITNESS FOR A PARTICULAR PURPOSE
+# ARE DISCLAIMED. IN NO EVENT SHALL THE COPYRIGHT HOLDER OR CONTRIBUTORS BE
+# LIABLE FOR ANY DIRECT, INDIRECT, INCIDENTAL, SPECIAL, EXEMPLARY, OR
+# CONSEQUENTIAL DAMAGES (INCLUDING, BUT NOT LIMITED TO, PROCUREMENT OF
+# SUBSTITUTE GOODS OR SERVICES; LOSS OF USE, DATA, OR PROFITS; OR BUSINESS
+# INTERRUPTION) HOWEVER CAUSED AND ON ANY THEORY OF LIABILITY, WHETHER IN
+# CONTRACT, STRICT LIABILITY, OR TORT (INCLUDING NEGLIGENCE OR OTHERWISE)
+# ARISING IN ANY WAY OUT OF THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE
+# POSSIBILITY OF SUCH DAMAGE.
+
+
+"""Shared test doubles: a learner that records its samples; the general trajectory parser."""
+
+from inverse_dynamics_learner import ros_messages as rm
+import numpy as np
+
+
+class RecordingLearner:
+    """Learner protocol stub with ``n_joints`` joints; records the samples it is given."""
+
+    def __init__(self, n_joints: int = 2) -> None:
+        self.n_joints = n_joints
+        self.samples = []
+
+    def observe(self, q, qd, qdd, tau):
+        self.samples.append((np.copy(q), np.copy(qd), np.copy(qdd), np.copy(tau)))
+
+    def tick(self):
+        pass
+
+    def predict(self, q, qd, qdd):
+        return np.zeros_like(q), np.zeros_like(q)
+
+    def diagnostics(self):
+        return {'learner': 'stub'}
+
+    def reset(self):
+        self.samples.clear()
+
+
+def general_parse_joint_trajectory(msg, names, require):
+    """Return ``rm.parse_joint_trajectory`` through its general path (the fast one off)."""
+    saved = rm._parse_trajectory_fast
+    rm._parse_trajectory_fast = lambda *args: None
+    try:
+        return rm.parse_joint_trajectory(msg, names, require=require)
+    finally:
+        rm._parse_trajectory_fast = saved
