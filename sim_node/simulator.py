@@ -587,13 +587,7 @@ class PumaSimulator:
                 qd += buf
                 np.multiply(qd, h, out=buf)
                 q += buf
-        self._step += 1
-        t = self._step * self.dt
-        # Euclidean-norm bounds (math.hypot: far cheaper than np.dot on 6 values); NaN and Inf
-        # fail the comparison.
-        if not (math.hypot(*qd.tolist()) < self.max_velocity
-                and math.hypot(*q.tolist()) < self.max_position):
-            self._diverge(t, q, qd, tau_applied)
+        t = self._end_step(q, qd, tau_applied)
         q_new, qd_new = q.copy(), qd.copy()
         q_new.flags.writeable = False
         qd_new.flags.writeable = False
@@ -608,6 +602,20 @@ class PumaSimulator:
         self._state = st = _make_state(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
                                        tau_applied, q_start, qd_start, tau_command, effort)
         return st
+
+    def _end_step(self, q: np.ndarray, qd: np.ndarray, tau_applied: np.ndarray) -> float:
+        """
+        Count the step and check the new state's bounds; return the time t (s) after it.
+
+        Euclidean-norm bounds on q (rad) and qd (rad/s), (n,) each (math.hypot: far cheaper
+        than np.dot on 6 values); NaN and Inf fail the comparison and raise through `_diverge`.
+        """
+        self._step += 1
+        t = self._step * self.dt
+        if not (math.hypot(*qd.tolist()) < self.max_velocity
+                and math.hypot(*q.tolist()) < self.max_position):
+            self._diverge(t, q, qd, tau_applied)
+        return t
 
     def _diverge(self, t: float, q: np.ndarray, qd: np.ndarray, tau_applied: np.ndarray) -> None:
         """Record why the state blew up and raise `SimulationDivergedError`."""
@@ -680,11 +688,7 @@ class PumaSimulator:
                 have_m = True
                 advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, True, new, s < last,
                         inv_vs, tau_applied, tau_net)
-        self._step += 1
-        t = self._step * self.dt
-        if not (math.hypot(*qd.tolist()) < self.max_velocity
-                and math.hypot(*q.tolist()) < self.max_position):
-            self._diverge(t, q, qd, tau_applied)
+        t = self._end_step(q, qd, tau_applied)
         q_new, qd_new = q.copy(), qd.copy()
         if self._sensing:  # (before the read-only flags: the kernel's compiled signature)
             qm, qdm = np.empty(n), np.empty(n)
