@@ -294,12 +294,7 @@ class NLMLObjective:
         Kf = np.exp(S, out=S)
         Kf *= theta1
         yield  # phase 1 done: K_f
-        L, alpha, logdet_half = self._cholesky(Kf, noise, theta1, diag)
-        f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * n * _LOG_2PI
-        yield  # phase 2 done: Cholesky, α, NLML
-        Linv = _triangular_inverse(L)
-        yield  # phase 3 done: L⁻¹
-        Kinv = _inverse_from_triangular_inverse(Linv)
+        f, alpha, Kinv = yield from self._factor_phases(Kf, noise, theta1, diag)
         M = Kinv + Kinv.T
         M.flat[diag] *= 0.5
         # W = K⁻¹ − ααᵀ; M = W∘K_f; all trace terms are sums over M.
@@ -323,6 +318,21 @@ class NLMLObjective:
             )
         return f, g
 
+    def _factor_phases(self, Kf: np.ndarray, noise: float, theta1: float, diag: slice,
+                       ) -> Generator[None, None, tuple[float, np.ndarray, np.ndarray]]:
+        """
+        Phases 2 and 3 of an evaluation; return (NLML f, α (n,), K⁻¹ (n, n), lower triangle).
+
+        Phase 2: the Cholesky factor of K = K_f + σ_n² I, α = K⁻¹y and f; phase 3: L⁻¹; the
+        caller's last phase starts with K⁻¹ = L⁻ᵀL⁻¹ (dtrtri + dlauum = dpotri, same bits).
+        """
+        L, alpha, logdet_half = self._cholesky(Kf, noise, theta1, diag)
+        f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * self.n * _LOG_2PI
+        yield  # phase 2 done: Cholesky, α, NLML
+        Linv = _triangular_inverse(L)
+        yield  # phase 3 done: L⁻¹
+        return f, alpha, _inverse_from_triangular_inverse(Linv)
+
     def _cholesky(self, Kf: np.ndarray, noise: float, theta1: float,
                   diag: slice) -> tuple[np.ndarray, np.ndarray, float]:
         """
@@ -345,12 +355,7 @@ class NLMLObjective:
         np.exp(e, out=e)
         sogp_kernels.ard_fill_kernel(e, theta1, Kf)
         yield  # phase 1 done: K_f
-        L, alpha, logdet_half = self._cholesky(Kf, noise, theta1, diag)
-        f = 0.5 * float(self._y @ alpha) + logdet_half + 0.5 * self.n * _LOG_2PI
-        yield  # phase 2 done: Cholesky, α, NLML
-        Linv = _triangular_inverse(L)
-        yield  # phase 3 done: L⁻¹
-        Kinv = _inverse_from_triangular_inverse(Linv)
+        f, alpha, Kinv = yield from self._factor_phases(Kf, noise, theta1, diag)
         g = np.empty(self.n_params)
         sogp_kernels.ard_nlml_gradient(Kinv, alpha, Kf, self._Xc, t2, noise, g)
         if not (np.isfinite(f) and np.isfinite(g).all()):
