@@ -195,8 +195,8 @@ class _Objective:
         return f, g
 
     def evaluated_ahead(self, lp: np.ndarray, value: tuple[float, np.ndarray]) -> None:
-        """Keep ``value`` = phases(lp)'s result for the next call at exactly ``lp``."""
-        self._ahead = (lp.copy(), value)
+        """Keep ``value`` = phases(lp)'s result for the next call at exactly lp (not copied)."""
+        self._ahead = (lp, value)
 
 
 class HyperparameterAdapter:
