@@ -276,14 +276,7 @@ class SparseOnlineGPBank:
 
         The sample gets the id ``n_observed`` (before increment); BVs remember it (``basis_ids``).
         """
-        if self.compiled:
-            self.observe_contiguous(np.ascontiguousarray(x), np.ascontiguousarray(y))
-            return
-        self._update(slice(None), x[None, :], y, self.n_observed)
-        self.n_observed += 1
-        if self.n_observed % self._check_period == 0:  # one output per check: bounded cost
-            self._check_one(self._next_check)
-            self._next_check = (self._next_check + 1) % self.n_outputs
+        self.observe_contiguous(np.ascontiguousarray(x), np.ascontiguousarray(y))
 
     def observe_contiguous(self, x: np.ndarray, y: np.ndarray) -> None:
         """
@@ -291,11 +284,10 @@ class SparseOnlineGPBank:
 
         Compiled: one call of the update kernel (the same call as ``_update`` makes).
         """
-        if not self.compiled:
-            self.observe_unchecked(x, y)
-            return
         stamp = self.n_observed
-        if sogp_kernels.update_one(
+        if not self.compiled:
+            self._update(slice(None), x[None, :], y, stamp)
+        elif sogp_kernels.update_one(
                 self._alpha, self._C, self._Q, self._bv, self._target, self._active, self._stamp,
                 self._size, self._amp, self._w, self._noise, x, y, stamp, self._all,
                 self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
