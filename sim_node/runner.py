@@ -171,7 +171,8 @@ class Runner:
     def step(self) -> None:
         """Run one base step at the current time, then advance the clock by ``step_ns``."""
         now = self.now_ns
-        # (the delivery of `_deliver` inlined: one clock reading between two timed calls)
+        # delivery: count, queue for the recorder, hand to the subscribers, timing each call
+        # with one clock reading between two timed calls
         perf = time.perf_counter
         seconds = self.seconds_by_component
         counts = self.message_counts
@@ -196,18 +197,6 @@ class Runner:
             self.flush_recording()
         self.now_ns = now + self.step_ns
         self.steps_done += 1
-
-    def _deliver(self, topic: str, msg: Any, now: int) -> None:
-        """Deliver one message to the subscribers and queue it for the recorder."""
-        self.message_counts[topic] += 1
-        if self._recorder is not None:
-            self._pending.append((topic, msg, now))
-            if len(self._pending) >= self.record_batch:
-                self.flush_recording()
-        for comp in self.subscribers.get(topic, ()):
-            t0 = time.perf_counter()
-            comp.receive(topic, msg)
-            self.seconds_by_component[type(comp).__name__] += time.perf_counter() - t0
 
     def run(
         self,
