@@ -404,12 +404,40 @@ def joint_trajectory(
     vel = _matrix(velocities, k, n, 'velocities')
     acc = _matrix(accelerations, k, n, 'accelerations')
     eff = _matrix(efforts, k, n, 'efforts')
+    msg = _new(JointTrajectory)
+    msg.header = _make_header(ns_to_time(stamp_ns), frame_id)
+    msg.joint_names = names_l
+    msg.__msgtype__ = JOINT_TRAJECTORY
+    # The points are made from these (K, n) copies when first read (`_LazyPoints`); the
+    # parser and the CDR writer read the arrays (`_built_blocks`).
+    msg.__dict__[_BLOCKS] = [times, (pos, vel, acc, eff), None, None, None]
+    return msg
+
+
+#: attribute of a JointTrajectory built by `joint_trajectory`: the list
+#: [times_from_start_ns (K,), (positions, velocities, accelerations, efforts) (K, n) or None,
+#: points list once made, tuple of those points, tuple of their field arrays point by point]
+_BLOCKS = '_idl_point_blocks'
+_POINT_FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
+_POINT_ARRAYS = attrgetter(*_POINT_FIELDS)
+
+
+def _make_points(times: np.ndarray, blocks: tuple[np.ndarray | None, ...]
+                 ) -> tuple[list[Any], list[np.ndarray]]:
+    """
+    Make the JointTrajectoryPoint objects of K points from their (K, n) arrays.
+
+    Each point's fields are row views of the blocks (``_EMPTY`` for a field None), its
+    ``time_from_start`` a Duration of ``times`` (K,) ns; the objects are those the message
+    constructors make (instance dicts in field order, ``__msgtype__`` last).  Returns the
+    points and every point's four arrays, point by point.
+    """
+    k = times.shape[0]
     empty = [_EMPTY] * k
-    rows = [empty if a is None else list(a) for a in (pos, vel, acc, eff)]  # rows of our copies
-    stamp = ns_to_time(stamp_ns)
+    rows = [empty if a is None else list(a) for a in blocks]
     points = []
     append = points.append
-    fields: list[np.ndarray] = []  # every point's four arrays, point by point
+    fields: list[np.ndarray] = []
     extend = fields.extend
     for p, v, a, e, t in zip(*rows, times.tolist(), strict=True):
         extend((p, v, a, e))
@@ -425,38 +453,106 @@ def joint_trajectory(
         point.time_from_start = d
         point.__msgtype__ = _POINT_T
         append(point)
-    msg = _new(JointTrajectory)
-    msg.header = _make_header(stamp, frame_id)
-    msg.joint_names = names_l
-    msg.points = points
-    msg.__msgtype__ = JOINT_TRAJECTORY
-    # The (K, n) arrays behind the points' rows, for the parser and the CDR writer
-    # (`_built_blocks` checks that the points still hold exactly these rows).
-    msg.__dict__[_BLOCKS] = (points, tuple(points), tuple(fields), (pos, vel, acc, eff))
-    return msg
+    return points, fields
 
 
-#: attribute of a JointTrajectory built by `joint_trajectory`: its points' source arrays
-_BLOCKS = '_idl_point_blocks'
-_POINT_FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
-_POINT_ARRAYS = attrgetter(*_POINT_FIELDS)
+_ATTR_ERROR = f"'{JointTrajectory.__name__}' object has no attribute 'points'"
+
+
+class _LazyPoints:
+    """
+    The ``points`` field of ``JointTrajectory``, installed on the rosbags class.
+
+    A data descriptor that keeps the field in the instance dict as before (get, set, delete
+    act on ``__dict__['points']``), except for a message from `joint_trajectory` whose points
+    were not read yet: there the first read makes them from the message's (K, n) arrays and
+    stores them under ``points`` (at its place in the field order), so every user sees the
+    same points as from the constructors.  Copies and pickles (``__getstate__``) make them
+    first, so a copy carries real points.
+    """
+
+    __slots__ = ()
+
+    def __get__(self, obj: Any, owner: type | None = None) -> Any:
+        if obj is None:
+            return self
+        d = obj.__dict__
+        try:
+            return d['points']
+        except KeyError:
+            pass
+        lazy = d.get(_BLOCKS)
+        if type(lazy) is not list or lazy[2] is not None:
+            raise AttributeError(_ATTR_ERROR)
+        points, fields = _make_points(lazy[0], lazy[1])
+        lazy[2:] = [points, tuple(points), tuple(fields)]
+        items = list(d.items())  # put 'points' after 'joint_names', as __init__ orders them
+        d.clear()
+        for key, value in items:
+            d[key] = value
+            if key == 'joint_names':
+                d['points'] = points
+        d['points'] = points  # (at the end if 'joint_names' was deleted)
+        return points
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        obj.__dict__['points'] = value
+
+    def __delete__(self, obj: Any) -> None:
+        d = obj.__dict__
+        if 'points' in d:
+            del d['points']
+            return
+        lazy = d.get(_BLOCKS)
+        if type(lazy) is not list or lazy[2] is not None:
+            raise AttributeError(_ATTR_ERROR)
+        del d[_BLOCKS]
+
+
+def _trajectory_getstate(self: Any) -> Any:
+    """``__getstate__`` of JointTrajectory: make lazy points first, then the default state."""
+    if 'points' not in self.__dict__ and _BLOCKS in self.__dict__:
+        getattr(self, 'points', None)
+    return object.__getstate__(self)
+
+
+if 'points' not in vars(JointTrajectory):  # (once per class, also if reloaded)
+    JointTrajectory.points = _LazyPoints()
+    JointTrajectory.__getstate__ = _trajectory_getstate
+
+
+def _lazy_blocks(msg: Any) -> list[Any] | None:
+    """Return the builder's list (see `_BLOCKS`) of a message whose points were never read."""
+    d = getattr(msg, '__dict__', None)
+    if d is None or 'points' in d:
+        return None
+    lazy = d.get(_BLOCKS)
+    if type(lazy) is not list or lazy[2] is not None or type(msg) is not JointTrajectory:
+        return None
+    return lazy
 
 
 def _built_blocks(msg: Any) -> tuple[np.ndarray | None, ...] | None:
     """
     Return the (K, n) arrays whose rows are the points' fields, if ``msg`` still holds them.
 
-    For a message from `joint_trajectory` whose points list, points and field arrays are
-    still the objects it made (identity checks; the rows are views of these arrays, so writes
-    into them show here too; a copied message has copies, not views, and is not taken),
-    returns (positions, velocities, accelerations, efforts), None for a field empty in every
-    point; otherwise (another message, anything replaced) None.
+    For a message from `joint_trajectory` whose points were not read yet, its arrays; once
+    read, only while its points list, points and field arrays are still the objects made
+    from them (identity checks; the rows are views of these arrays, so writes into them
+    show here too; a copied message has copies, not views, and is not taken).  Returns
+    (positions, velocities, accelerations, efforts), None for a field empty in every point;
+    otherwise (another message, anything replaced) None.
     """
-    cache = getattr(msg, '__dict__', {}).get(_BLOCKS)
-    if cache is None:
+    d = getattr(msg, '__dict__', None)
+    if d is None:
         return None
-    points, point_objs, fields, blocks = cache
-    if msg.points is not points or len(points) != len(point_objs) \
+    cache = d.get(_BLOCKS)
+    if type(cache) is not list or len(cache) != 5:
+        return None
+    _times, blocks, points, point_objs, fields = cache
+    if points is None:
+        return blocks if 'points' not in d and type(msg) is JointTrajectory else None
+    if d.get('points') is not points or len(points) != len(point_objs) \
             or not all(map(_is, points, point_objs)):
         return None
     if not all(map(_is, [x for p in points for x in _POINT_ARRAYS(p)], fields)):
@@ -697,6 +793,22 @@ def _parse_trajectory_fast(msg: Any, want: tuple[str, ...],
     except MessageError:
         return None
     stamp = msg.header.stamp
+    lazy = _lazy_blocks(msg)
+    if lazy is not None:  # points never read: the builder's checked, private arrays
+        if not 0 <= stamp.nanosec < _NS:
+            return None
+        n = len(want)
+        out: list[np.ndarray | None] = []
+        for label, block in zip(_TRAJ_FIELDS, lazy[1], strict=True):
+            if block is None:
+                if label in require:
+                    return None
+                out.append(None)
+            elif block.shape[1] != n:
+                return None
+            else:
+                out.append(block[:, perm] if perm is not None else block.copy())
+        return ParsedTrajectory(stamp.sec * _NS + stamp.nanosec, lazy[0].copy(), *out)
     points = msg.points
     if not points or not 0 <= stamp.nanosec < _NS:
         return None
@@ -708,7 +820,7 @@ def _parse_trajectory_fast(msg: Any, want: tuple[str, ...],
     listed = [d.sec * _NS + x for d, x in zip(durations, nanos, strict=True)]
     if listed[0] < 0 or not all(map(_lt, listed, listed[1:])):
         return None
-    out: list[np.ndarray | None] = []
+    out = []
     blocks = _built_blocks(msg)
     if blocks is not None:  # the builder's arrays: the same checks on them as a whole
         for label, block in zip(_TRAJ_FIELDS, blocks, strict=True):
@@ -896,13 +1008,17 @@ def _cdr_points_layout(pos: int, k: int, counts: tuple[int, ...]) -> tuple[Any, 
     """
     Byte layout of K points with ``counts`` values per field (same in every point) from ``pos``.
 
-    Returns (template (bytes of the points section with every padding and length prefix
-    written, zeros for the values), index arrays of the value bytes of each field (point-major)
-    or None, index array of the 8 bytes of each time_from_start).  Alignment is relative to
-    the data start, so ``pos`` matters modulo 8 only (callers pass ``pos & 7``).
+    Returns (template, f64 index, u32 index, size): the template is a zeroed uint8 buffer
+    whose byte ``pos`` is the section's first byte and whose byte 0 is 8-aligned in the CDR
+    data, with every padding and length prefix of the points written (zeros for the values),
+    of a length that is a multiple of 8; the f64 index (float64 element indices into that
+    buffer) lists the values field by field, point by point within a field, row by row
+    within a point (the order of the fields' (K, n) arrays flattened one after the other);
+    the u32 index lists each point's time_from_start as (sec, nanosec); ``size`` is the
+    section's length in bytes.  Alignment is relative to the data start, so ``pos`` matters
+    modulo 8 only (callers pass ``pos & 7``).
     """
-    start = pos
-    buf = bytearray()
+    buf = bytearray(pos)
     field_idx: list[list[int]] = [[] for _ in counts]
     dur_idx: list[int] = []
     for _ in range(k):
@@ -914,46 +1030,86 @@ def _cdr_points_layout(pos: int, k: int, counts: tuple[int, ...]) -> tuple[Any, 
                 pad8 = -pos & 7
                 buf += _PAD[pad8]
                 pos += pad8
-                field_idx[f].extend(range(pos - start, pos - start + 8 * count))
+                field_idx[f].extend(range(pos // 8, pos // 8 + count))
                 buf += bytes(8 * count)
                 pos += 8 * count
         pad = -pos & 3
         buf += _PAD[pad]
         pos += pad
-        dur_idx.extend(range(pos - start, pos - start + 8))
+        dur_idx.extend((pos // 4, pos // 4 + 1))
         buf += bytes(8)
         pos += 8
+    buf += bytes(-len(buf) & 7)
     template = np.frombuffer(bytes(buf), dtype=np.uint8)
-    idx = tuple(np.array(i, dtype=np.intp) if i else None for i in field_idx)
-    return template, idx, np.array(dur_idx, dtype=np.intp)
+    f64_idx = np.array([i for f in field_idx for i in f], dtype=np.intp)
+    return template, f64_idx, np.array(dur_idx, dtype=np.intp), pos
+
+
+_DURATION_PAIRS: dict[bytes, np.ndarray] = {}  # times_from_start (K,) ns bytes -> (2K,) u32
+_MAX_SEC = 2**31 - 1
+
+
+def _duration_pairs(times: np.ndarray) -> np.ndarray:
+    """(sec, nanosec) of each of ``times`` (K,) int64 ns >= 0 as (2K,) uint32, cached."""
+    key = times.tobytes()
+    pairs = _DURATION_PAIRS.get(key)
+    if pairs is None:
+        secs = times // _NS
+        if int(secs[-1]) > _MAX_SEC:  # (increasing: the last is the largest)
+            raise _NotFastError
+        pairs = np.empty(2 * times.shape[0], dtype=np.uint32)
+        pairs[0::2] = secs
+        pairs[1::2] = times % _NS
+        if len(_DURATION_PAIRS) >= 64:
+            _DURATION_PAIRS.clear()
+        _DURATION_PAIRS[key] = pairs
+    return pairs
+
+
+def _cdr_points_from_blocks(pos: int, points: list[Any] | None,
+                            blocks: tuple[Any, ...], times: np.ndarray | None = None) -> bytes:
+    """
+    CDR of the points of a message from `joint_trajectory`, from their (K, n) arrays.
+
+    The time_from_start values come from ``points`` (once made, they may have been changed),
+    or, with ``points`` None (never made), from ``times`` (K,) ns.  One template copy and two
+    indexed writes (the values as float64, the times as uint32 pairs).
+    """
+    k = len(points) if points is not None else times.shape[0]  # type: ignore[union-attr]
+    counts = tuple(0 if b is None else b.shape[1] for b in blocks)
+    present = [b for b in blocks if b is not None]
+    for b in present:
+        if b.dtype is not _F64 or b.shape[0] != k:
+            raise _NotFastError
+    phase = pos & 7
+    template, f64_idx, u32_idx, end = _cdr_points_layout(phase, k, counts)
+    out = template.copy()
+    if present:
+        out.view(np.float64)[f64_idx] = np.concatenate(present, axis=None)
+    if points is None:
+        pairs = _duration_pairs(times)  # type: ignore[arg-type]
+    else:
+        durations = [p.time_from_start for p in points]
+        try:  # (out of int32 / uint32 range: OverflowError, as struct.error in the loop writer)
+            pairs = np.array([(d.sec, d.nanosec) for d in durations],
+                             dtype=_DURATION).view(np.uint32)
+        except (OverflowError, TypeError, ValueError):
+            raise _NotFastError from None
+    out.view(np.uint32)[u32_idx] = pairs
+    return out[phase:end].tobytes()
 
 
 _DURATION = np.dtype([('sec', '<i4'), ('nanosec', '<u4')])
 
 
-def _cdr_points_from_blocks(pos: int, points: list[Any], blocks: tuple[Any, ...]) -> bytes:
-    """CDR of ``points`` (a message from `joint_trajectory`) from their (K, n) arrays."""
-    k = len(points)
-    counts = tuple(0 if b is None else b.shape[1] for b in blocks)
-    for b in blocks:
-        if b is not None and (b.dtype is not _F64 or b.shape[0] != k):
-            raise _NotFastError
-    template, idx, dur_idx = _cdr_points_layout(pos & 7, k, counts)
-    out = template.copy()
-    for b, i in zip(blocks, idx, strict=True):
-        if i is not None:
-            out[i] = b.reshape(-1).view(np.uint8)  # row-major: point by point
-    durations = [p.time_from_start for p in points]
-    try:  # (out of int32 / uint32 range: OverflowError, as struct.error in the loop writer)
-        times = np.array([(d.sec, d.nanosec) for d in durations], dtype=_DURATION)
-    except (OverflowError, TypeError, ValueError):
-        raise _NotFastError from None
-    out[dur_idx] = times.view(np.uint8)
-    return out.tobytes()
-
-
 def _cdr_joint_trajectory(msg: Any) -> list[bytes]:
     head, pos = _cdr_stamp_names(msg.header, msg.joint_names)
+    lazy = _lazy_blocks(msg)
+    if lazy is not None:  # points never made: from the builder's arrays and times
+        pad = -pos & 3
+        pos += pad + 4
+        return [_CDR_LE, head, _PAD[pad] + _U32.pack(lazy[0].shape[0]),
+                _cdr_points_from_blocks(pos, None, lazy[1], lazy[0])]
     points = msg.points
     blocks = _built_blocks(msg)
     if blocks is not None and points:

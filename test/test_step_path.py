@@ -58,6 +58,8 @@ def test_message_index_record_is_the_mcap_librarys_bytes(count):
 def _fields(obj):
     """Everything a message object holds, recursively: class, field order, values, dtypes."""
     if hasattr(obj, '__msgtype__') and hasattr(obj, '__dict__'):
+        for name in obj.__dataclass_fields__:  # (a built trajectory makes its points when read)
+            getattr(obj, name)
         return (type(obj), [(k, _fields(v)) for k, v in vars(obj).items() if k != rm._BLOCKS])
     if isinstance(obj, list):
         return ('list', [_fields(x) for x in obj])
