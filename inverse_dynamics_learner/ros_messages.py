@@ -351,7 +351,7 @@ def _matrix(values: Any, k: int, n: int, argname: str) -> np.ndarray | None:
     if values is None:
         return None
     if (type(values) is np.ndarray and values.dtype is _F64 and values.shape == (k, n)
-            and _isfinite(float(values.sum()))):
+            and _isfinite(_add_reduce(values, None))):
         return values.copy()  # fast path of the checks below (a finite sum: all finite)
     arr = np.array(values, dtype=np.float64)
     if arr.shape != (k, n):
@@ -362,11 +362,21 @@ def _matrix(values: Any, k: int, n: int, argname: str) -> np.ndarray | None:
     return arr
 
 
+_add_reduce = np.add.reduce  # (ndarray.sum without its Python wrapper)
+_TIMES_OK: dict[bytes, None] = {}  # int64 (K,) times_from_start that passed the checks
+
+
 def _times_ns(times_from_start_ns: Any) -> np.ndarray:
     times = np.asarray(times_from_start_ns)
     if times.dtype is _INT64 and times.ndim == 1 and times.size:
+        key = times.tobytes()  # (the same window times come again and again)
+        if key in _TIMES_OK:
+            return times.copy()
         listed = times.tolist()
         if listed[0] >= 0 and all(a < b for a, b in zip(listed, listed[1:], strict=False)):
+            if len(_TIMES_OK) >= 64:
+                _TIMES_OK.clear()
+            _TIMES_OK[key] = None
             return times.copy()  # fast path of the checks below
     if times.ndim != 1 or times.size == 0 or times.dtype.kind not in 'iu':
         raise ValueError('times_from_start_ns must be a non-empty integer array (K,) of '

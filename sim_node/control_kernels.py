@@ -51,14 +51,16 @@ _WARM = False
 def pd_command(q_table: np.ndarray, qd_table: np.ndarray, i: int, q: np.ndarray,
                qd: np.ndarray, kp: np.ndarray, kd: np.ndarray, tau_ff: np.ndarray,
                use_ff: bool, lower: np.ndarray, upper: np.ndarray, error: np.ndarray,
-               tau: np.ndarray) -> None:
+               tau: np.ndarray) -> float:
     """
     Write e = q_d − q (n,) rad into ``error`` and the clamped PD(+FF) torque (n,) N·m into ``tau``.
 
     ``q_table``, ``qd_table`` (N, n): desired positions rad and velocities rad/s, row ``i`` is
     now; ``q``, ``qd`` (n,) measured; gains ``kp`` N·m/rad, ``kd`` N·m·s/rad; ``tau_ff`` (n,)
-    N·m added when ``use_ff``; ``lower`` <= τ <= ``upper`` (n,) N·m.
+    N·m added when ``use_ff``; ``lower`` <= τ <= ``upper`` (n,) N·m.  Returns Σ|τ_j| N·m
+    (NaN or inf when an entry is), for the caller's finiteness test.
     """
+    total = 0.0
     for j in range(q.shape[0]):
         e = q_table[i, j] - q[j]
         ed = qd_table[i, j] - qd[j]
@@ -70,6 +72,8 @@ def pd_command(q_table: np.ndarray, qd_table: np.ndarray, i: int, q: np.ndarray,
             t = upper[j]
         error[j] = e
         tau[j] = t
+        total += abs(t)
+    return total
 
 
 def warm_up() -> None:

@@ -302,12 +302,17 @@ class ControllerComponent:
                 LOGGER.warning('no feedforward for t = %.3f s: feedback only', now_ns * 1e-9)
                 self._missing_logged = True
         if self._compiled:
-            e, tau = np.empty(self.n_joints), np.empty(self.n_joints)
+            n = self.n_joints
+            e, tau = np.empty(n), np.empty(n)
             kernel = self._pd if traj is self._pd_traj else control_kernels.pd_command
-            kernel(
+            total = kernel(
                 traj.q, traj.qd, i, self._q, self._qd, self.kp, self.kd,
                 self._zero_n if tau_ff is None else tau_ff, tau_ff is not None,
                 self._neg_limits, self.effort_limits, e, tau)
+            # Σ|τ| < 1e300: every entry finite and the sum below too (no need to take it)
+            if not total < 1e300 and not math.isfinite(sum(tau.tolist())):
+                raise ValueError(f'torque command is not finite at t = {now_ns * 1e-9} s: '
+                                 f'{tau}')
         else:
             e = traj.q[i] - self._q
             ed = traj.qd[i] - self._qd
@@ -320,8 +325,9 @@ class ControllerComponent:
             tau = feedback if tau_ff is None else tau_ff + feedback
             tau = np.maximum(tau, self._neg_limits)  # = np.clip, several times cheaper
             np.minimum(tau, self.effort_limits, out=tau)
-        if not math.isfinite(sum(tau.tolist())):  # NaN stays NaN through the clamp
-            raise ValueError(f'torque command is not finite at t = {now_ns * 1e-9} s: {tau}')
+            if not math.isfinite(sum(tau.tolist())):  # NaN stays NaN through the clamp
+                raise ValueError(f'torque command is not finite at t = {now_ns * 1e-9} s: '
+                                 f'{tau}')
         self.last_error = e
         self.last_desired = traj.q[i]
         self.last_tau = tau

@@ -42,6 +42,11 @@ import pickle
 from inverse_dynamics_learner import ros_messages as rm
 import numpy as np
 import pytest
+from sim_node import control_kernels
+from sim_node.controller_component import ControllerComponent
+from sim_node.controllers import PD_KD, PD_KP
+from sim_node.puma560 import build_model, default_puma560, JOINT_NAMES
+from sim_node.trajectories import asterisk_joint_trajectory
 from stubs import general_parse_joint_trajectory
 
 NS = 10**9
@@ -333,3 +338,88 @@ def test_layout_template_matches_the_loop_writer_for_every_phase():
                                                         p.time_from_start.nanosec))
                 pos += pad + 8
             assert got == b''.join(buf)
+
+
+def _times_outcome(times):
+    try:
+        out = rm._times_ns(times)
+    except ValueError as err:
+        return ('error', str(err))
+    return (out.dtype.str, out.tolist())
+
+
+def test_checked_times_cache_gives_the_checks_outcome():
+    cases = [np.arange(5, dtype=np.int64) * 7, np.array([3], dtype=np.int64),
+             np.array([0, 0, 1], dtype=np.int64), np.array([-1, 2], dtype=np.int64),
+             np.array([5, 4], dtype=np.int64), np.array([1, 2], dtype=np.int32),
+             np.array([1.0, 2.0]), np.zeros(0, dtype=np.int64), [1, 2, 3]]
+    first = [_times_outcome(t) for t in cases]
+    again = [_times_outcome(t) for t in cases]  # (now from the cache where they passed)
+    assert first == again
+    assert first[2][0] == first[3][0] == first[4][0] == 'error'
+    for t in cases[:2]:
+        assert t.tobytes() in rm._TIMES_OK
+    out = rm._times_ns(cases[0])
+    out[0] = 99  # a copy, the caller's array untouched
+    assert cases[0][0] == 0
+    for i in range(100):  # bounded
+        rm._times_ns(np.arange(3, dtype=np.int64) + i)
+        assert len(rm._TIMES_OK) <= 64
+    # the same bytes as a valid array but another dtype/shape are checked on their own
+    assert _times_outcome(np.arange(5, dtype=np.int64).reshape(5, 1)[:, 0].reshape(1, 5)) \
+        == _times_outcome(np.arange(5, dtype=np.int64).reshape(1, 5))
+    assert _times_outcome(np.arange(5, dtype=np.int64).reshape(1, 5))[0] == 'error'
+
+
+def _command_outcome(ctrl, now, q, qd, ff):
+    ctrl.receive('/joint_states', rm.joint_state(now, list(JOINT_NAMES), q, qd))
+    if ff is not None:
+        ctrl.receive('/feedforward', ff)
+    try:
+        out = dict(ctrl.update(now))
+    except ValueError as err:
+        return ('error', str(err))
+    return (out['/effort_controller/commands'].data.tobytes(), ctrl.last_error.tobytes())
+
+
+@pytest.mark.skipif(not control_kernels.AVAILABLE, reason='numba not importable')
+def test_compiled_law_refuses_exactly_the_commands_the_numpy_path_refuses():
+    traj = asterisk_joint_trajectory(build_model(default_puma560()), n_rays=2)
+    names = list(JOINT_NAMES)
+    big = np.finfo(float).max
+    # (joint state offset, velocity offset, feedforward scale): ordinary, sums that overflow
+    # with finite entries (no clamp), entries that overflow (inf), inf - inf (NaN), 1e300s
+    cases = [(1e-3, 0.0, 1.0), (1e306, 0.0, 1.0), (big, 0.0, 1.0), (big, -big, 1.0),
+             (1e298, 0.0, 1.0), (-1e306, 0.0, 1e300), (0.0, 0.0, big)]
+    for limits in (np.full(6, np.inf), np.full(6, 50.0)):
+        for off, voff, scale in cases:
+            ctrls = [ControllerComponent(traj, names, 'pd_feedforward', PD_KP, PD_KD, limits)
+                     for _ in range(2)]
+            ctrls[1]._compiled = False
+            assert ctrls[0]._compiled
+            outcomes = []
+            for c in ctrls:
+                ff = rm.joint_trajectory(0, names, np.array([0, 1_000_000], dtype=np.int64),
+                                         traj.q[:2], efforts=np.full((2, 6), scale))
+                with np.errstate(over='ignore', invalid='ignore'):  # (the numpy path's)
+                    outcomes.append(_command_outcome(c, 0, traj.q[0] - off,
+                                                     traj.qd[0] - voff, ff))
+            assert outcomes[0] == outcomes[1], (limits[0], off, voff, scale)
+            if off >= 1e306 and limits[0] == np.inf:
+                assert outcomes[0][0] == 'error'
+
+
+@pytest.mark.skipif(not control_kernels.AVAILABLE, reason='numba not importable')
+def test_pd_kernel_returns_the_sum_of_absolute_torques():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        n = int(rng.integers(1, 8))
+        table = rng.normal(size=(4, n))
+        q, qd, ff = (rng.normal(size=n) * 10 for _ in range(3))
+        lim = np.abs(rng.normal(size=n)) * 5
+        e, tau = np.empty(n), np.empty(n)
+        total = control_kernels.pd_command(table, table, 2, q, qd, np.full(n, 9.0),
+                                           np.ones(n), ff, True, -lim, lim, e, tau)
+        want = np.clip(ff + (9.0 * (table[2] - q) + (table[2] - qd)), -lim, lim)
+        assert tau.tobytes() == want.tobytes()
+        assert total == pytest.approx(float(np.abs(want).sum()), rel=1e-14)
