@@ -159,6 +159,7 @@ class ControllerComponent:
         self._qd: np.ndarray | None = None
         self._ff: dict[int, np.ndarray] = {}
         self._ff_oldest: int | None = None  # <= min(self._ff); None when empty
+        self._ff_on_grid = True  # every stored time is a multiple of period_ns
         self._last_js_stamp: int | None = None
         self.rejected: Counter[str] = Counter()
         self.feedforward_missing = 0
@@ -209,9 +210,16 @@ class ControllerComponent:
                 efforts = ff.efforts
                 if not efforts.flags.c_contiguous:  # (rows: C-contiguous (n,) for the kernel)
                     efforts = np.ascontiguousarray(efforts)
-                for t, eff in zip(ff.times_from_start_ns.tolist(), efforts, strict=True):
-                    self._ff[base + t] = eff
-                self._ff_oldest = min(self._ff)
+                store = self._ff
+                if not store:
+                    self._ff_on_grid = True
+                times = ff.times_from_start_ns.tolist()
+                for t, eff in zip(times, efforts, strict=True):
+                    store[base + t] = eff
+                if self._ff_on_grid:
+                    step = self.period_ns
+                    self._ff_on_grid = base % step == 0 and not any(t % step for t in times)
+                self._ff_oldest = min(store)
             else:
                 raise ValueError(f'topic must be one of {sorted(self.inputs)}, got {topic!r}')
         except rm.MessageError as err:
@@ -288,9 +296,15 @@ class ControllerComponent:
         if self.control == 'pd':
             tau_ff = None  # feedforward ignored
         oldest = self._ff_oldest  # a lower bound of the stored times (None: nothing stored)
-        if oldest == now_ns:  # the oldest point was now's: the exact bound of the rest
-            # (min of the <= 2 windows stored; the bound now + 1 ns made every next step scan)
-            self._ff_oldest = oldest = min(ff) if ff else None
+        if oldest == now_ns:  # the oldest point was now's: a bound of the rest, not below now
+            # (a bound < the next now, e.g. now + 1 ns, would make every next step scan):
+            # the next grid time when all are on the grid, else the exact minimum
+            if not ff:
+                self._ff_oldest = oldest = None
+            elif self._ff_on_grid:
+                self._ff_oldest = oldest = now_ns + self.period_ns
+            else:
+                self._ff_oldest = oldest = min(ff)
         # Drop feedforward points that are already in the past.
         if oldest is not None and oldest < now_ns:
             for t in [t for t in ff if t < now_ns]:

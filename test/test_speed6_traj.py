@@ -423,3 +423,41 @@ def test_pd_kernel_returns_the_sum_of_absolute_torques():
         want = np.clip(ff + (9.0 * (table[2] - q) + (table[2] - qd)), -lim, lim)
         assert tau.tobytes() == want.tobytes()
         assert total == pytest.approx(float(np.abs(want).sum()), rel=1e-14)
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_feedforward_store_bound_on_and_off_the_grid(seed):
+    """The store against a dict model: on-grid windows, off-grid ones, off-grid update times."""
+    traj = asterisk_joint_trajectory(build_model(default_puma560()), n_rays=2)
+    names = list(JOINT_NAMES)
+    ctrl = ControllerComponent(traj, names, 'pd_feedforward', PD_KP, PD_KD, np.full(6, 1e3))
+    ctrl.receive('/joint_states', rm.joint_state(0, names, traj.q[0], traj.qd[0]))
+    rng = np.random.default_rng(seed)
+    want: dict[int, np.ndarray] = {}
+    now = 0
+    for k in range(900):
+        # mostly the 1 ms grid; now and then 0.3 ms off it (as a direct caller may)
+        now += 1_000_000 if rng.random() < 0.97 or k < 300 else 300_000
+        if k % 10 == 0 and rng.random() < 0.9:
+            offs = np.arange(10, dtype=np.int64) * 1_000_000
+            if k > 300 and rng.random() < 0.15:
+                offs = offs + 500_000  # off the grid
+            stamp = (now // 1_000_000 + int(rng.integers(-3, 8))) * 1_000_000
+            stamp = max(stamp, 0)
+            eff = rng.normal(size=(10, 6))
+            ctrl.receive('/feedforward', rm.joint_trajectory(
+                stamp, names, offs, traj.q[:10], efforts=eff))
+            for t, e in zip((stamp + offs).tolist(), eff, strict=True):
+                want[t] = e
+        ctrl.update(now)
+        used = want.pop(now, None)
+        assert (ctrl.last_tau_ff is None) == (used is None), k
+        if used is not None:
+            assert ctrl.last_tau_ff.tobytes() == used.tobytes()
+        want = {t: e for t, e in want.items() if t > now}
+        assert set(ctrl._ff) == set(want), k
+        if want:
+            assert now < ctrl._ff_oldest <= min(want) or ctrl._ff_oldest == min(want), k
+        else:
+            assert ctrl._ff_oldest is None or ctrl._ff_oldest > now, k
+        assert not ctrl._ff_on_grid or all(t % 1_000_000 == 0 for t in ctrl._ff), k
