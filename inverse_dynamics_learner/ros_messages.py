@@ -406,22 +406,56 @@ def joint_trajectory(
     (K, n) rad/s², ``efforts`` (K, n) N·m. Any of the four may be ``None`` (empty arrays in
     every point), e.g. ``/reference`` without efforts.
     """
-    names_l = _names(names)
+    if type(names) is list:  # (`_names` without its Sequence ABC test)
+        names_l = list(_checked_names(tuple(names), 'names'))
+    else:
+        names_l = _names(names)
     n = len(names_l)
     times = _times_ns(times_from_start_ns)
     k = times.size
-    pos = _matrix(positions, k, n, 'positions')
-    vel = _matrix(velocities, k, n, 'velocities')
-    acc = _matrix(accelerations, k, n, 'accelerations')
-    eff = _matrix(efforts, k, n, 'efforts')
+    blocks = _matrices((positions, velocities, accelerations, efforts), k, n)
     msg = _new(JointTrajectory)
     msg.header = _make_header(ns_to_time(stamp_ns), frame_id)
     msg.joint_names = names_l
     msg.__msgtype__ = JOINT_TRAJECTORY
     # The points are made from these (K, n) copies when first read (`_LazyPoints`); the
     # parser and the CDR writer read the arrays (`_built_blocks`).
-    msg.__dict__[_BLOCKS] = [times, (pos, vel, acc, eff), None, None, None]
+    msg.__dict__[_BLOCKS] = [times, blocks, None, None, None]
     return msg
+
+
+_MATRIX_ARGS = ('positions', 'velocities', 'accelerations', 'efforts')
+
+
+def _matrices(values: tuple[Any, ...], k: int, n: int) -> tuple[np.ndarray | None, ...]:
+    """
+    `_matrix` of each of the four trajectory fields, (K, n) float64 copies or None.
+
+    When every given field is a float64 (K, n) array already, all are copied into one
+    (m·K, n) array by one concatenation and checked by one finite sum (a finite sum: all
+    finite); the fields are then row blocks of it.  Anything else (or a sum that is not
+    finite: NaN, Inf or an overflow) takes `_matrix` field by field, which raises the error
+    of the first bad field or returns separate copies.
+    """
+    present = [v for v in values if v is not None]
+    ndarray, f64 = np.ndarray, _F64
+    for v in present:
+        if type(v) is not ndarray or v.dtype is not f64 or v.shape != (k, n):
+            break
+    else:
+        if present:
+            buf = np.concatenate(present)
+            if _isfinite(_add_reduce(buf, None)):
+                out: list[np.ndarray | None] = []
+                i = 0
+                for v in values:
+                    if v is None:
+                        out.append(None)
+                    else:
+                        out.append(buf[i:i + k])
+                        i += k
+                return tuple(out)
+    return tuple(_matrix(v, k, n, name) for v, name in zip(values, _MATRIX_ARGS, strict=True))
 
 
 #: attribute of a JointTrajectory built by `joint_trajectory`: the list
@@ -568,7 +602,8 @@ def _built_blocks(msg: Any) -> tuple[np.ndarray | None, ...] | None:
     if not all(map(_is, [x for p in points for x in _POINT_ARRAYS(p)], fields)):
         return None
     for first_row, block in zip(fields, blocks, strict=False):  # (the first point's fields)
-        if block is not None and first_row.base is not block:
+        if block is not None and first_row.base is not (
+                block if block.base is None else block.base):
             return None  # (copy.deepcopy, pickle: the rows are no longer views)
     return blocks
 

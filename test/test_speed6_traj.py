@@ -461,3 +461,72 @@ def test_feedforward_store_bound_on_and_off_the_grid(seed):
         else:
             assert ctrl._ff_oldest is None or ctrl._ff_oldest > now, k
         assert not ctrl._ff_on_grid or all(t % 1_000_000 == 0 for t in ctrl._ff), k
+
+
+def _each_matrix(values, k, n):
+    """Return the reference outcome: `_matrix` field by field (the errors, or the copies)."""
+    try:
+        return [None if m is None else (m.dtype.str, m.shape, m.tobytes())
+                for m in (rm._matrix(v, k, n, name)
+                          for v, name in zip(values, rm._MATRIX_ARGS, strict=True))]
+    except ValueError as err:
+        return ('error', str(err))
+
+
+def _all_matrices(values, k, n):
+    try:
+        return [None if m is None else (m.dtype.str, m.shape, m.tobytes())
+                for m in rm._matrices(values, k, n)]
+    except ValueError as err:
+        return ('error', str(err))
+
+
+def test_matrices_in_one_piece_match_the_field_by_field_checks():
+    rng = np.random.default_rng(11)
+    k, n = 5, 3
+    big = np.finfo(float).max
+
+    def good():
+        return rng.normal(size=(k, n))
+
+    def with_value(x):
+        a = good()
+        a[2, 1] = x
+        return a
+
+    variants = [good, lambda: None, lambda: with_value(np.nan), lambda: with_value(np.inf),
+                lambda: np.full((k, n), big),  # finite, but the sum overflows
+                lambda: rng.normal(size=(k + 1, n)), lambda: rng.normal(size=(k, n + 1)),
+                lambda: good().astype(np.float32), lambda: good().tolist(),
+                lambda: np.asfortranarray(good()), lambda: good()[:, ::-1],
+                lambda: np.ones((k, n), dtype=np.int64), lambda: 'x']
+    for _ in range(400):
+        values = tuple(variants[int(i)]() if rng.random() < 0.5 else good()
+                       for i in rng.integers(0, len(variants), 4))
+        with np.errstate(over='ignore'):
+            assert _all_matrices(values, k, n) == _each_matrix(values, k, n)
+    values = tuple(good() for _ in range(4))
+    blocks = rm._matrices(values, k, n)
+    for v, b in zip(values, blocks, strict=True):
+        v[0, 0] = 123.0  # the blocks are copies
+        assert b[0, 0] != 123.0 and b.flags.c_contiguous and b.flags.writeable
+
+
+def test_built_message_from_one_buffer_keeps_every_fast_path_honest():
+    stamp, names, times, blocks, frame = _case(8, k=6, n=4)
+    blocks = [np.ones((6, 4)), np.zeros((6, 4)), None, np.full((6, 4), 3.0)]
+    msg = rm.joint_trajectory(stamp, names, times, *blocks, frame_id=frame)
+    ref = _reference(stamp, names, times, blocks, frame)
+    msg.points[2].velocities[1] = 9.0  # a write through a row: seen by CDR and parse
+    ref.points[2].velocities[1] = 9.0
+    assert rm._built_blocks(msg) is not None
+    assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == _rosbags(ref)
+    assert _parsed(rm.parse_joint_trajectory, msg, names, require=()) == _parsed(
+        general_parse_joint_trajectory, ref, names, ())
+    # the velocities block is a view of the same buffer as the positions: still no aliasing
+    parsed = rm.parse_joint_trajectory(msg, names, require=())
+    parsed.velocities[:] = -1.0
+    assert msg.points[0].positions[0] == 1.0 and msg.points[0].velocities[0] == 0.0
+    c = copy.deepcopy(msg)  # rows no longer views of the copied blocks: the general path
+    assert rm._built_blocks(c) is None
+    assert bytes(rm.serialize_cdr(c, rm.JOINT_TRAJECTORY)) == _rosbags(ref)
