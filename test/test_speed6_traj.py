@@ -75,10 +75,8 @@ def _reference(stamp, names, times, blocks, frame):
     points = [rm.JointTrajectoryPoint(positions=p, velocities=v, accelerations=a, effort=e,
                                       time_from_start=rm.Duration(sec=t // NS, nanosec=t % NS))
               for p, v, a, e, t in zip(*rows, times.tolist(), strict=True)]
-    return rm.JointTrajectory(header=rm.Header(stamp=rm.Time(sec=stamp // NS,
-                                                              nanosec=stamp % NS),
-                                                frame_id=frame),
-                              joint_names=list(names), points=points)
+    header = rm.Header(stamp=rm.Time(sec=stamp // NS, nanosec=stamp % NS), frame_id=frame)
+    return rm.JointTrajectory(header=header, joint_names=list(names), points=points)
 
 
 def _fields(obj):
@@ -326,8 +324,7 @@ def test_layout_template_matches_the_loop_writer_for_every_phase():
             blocks = tuple(rng.standard_normal((k, n)) if c else None for c in counts)
             times = np.cumsum(rng.integers(1, 3 * NS, k)).astype(np.int64)
             got = rm._cdr_points_from_blocks(phase, None, blocks, times)
-            msg = _reference(0, [f'j{i}' for i in range(n)], times,
-                                                    list(blocks), '')
+            msg = _reference(0, [f'j{i}' for i in range(n)], times, list(blocks), '')
             buf = []
             pos = phase
             for p in msg.points:  # the loop writer's rule, field by field
