@@ -347,6 +347,61 @@ def clock(stamp_ns: int) -> Any:
     return msg
 
 
+# Builders for a producer that guarantees its data (the plant component, from the simulator's
+# state): the same message objects as `joint_state` / `clock` build, without their checks of
+# the arrays and names.  Anything that is not exactly what they trust goes to the public
+# builders, which check (and raise) as always.
+
+
+def _joint_state_trusted(stamp_ns: int, names: list[str], checked: tuple[str, ...],
+                         position: np.ndarray, velocity: np.ndarray,
+                         effort: np.ndarray) -> Any:
+    """
+    `joint_state` (empty frame_id) of data its producer guarantees; the same message object.
+
+    The caller guarantees ``position``, ``velocity``, ``effort``: float64 ndarrays of shape
+    (n,) (rad, rad/s, N·m), all finite (the simulator's state is, by its divergence check),
+    with n == len(names); each is copied (the message owns its data).  ``checked`` is
+    ``_checked_names(tuple(names), ...)`` of an earlier call: the names are used unchecked
+    while ``names`` still equals it (else, and for a stamp that is not an int in
+    [0, 2**31 s), the public `joint_state` runs, with its checks and errors).
+    """
+    if type(stamp_ns) is not int or not 0 <= stamp_ns <= _MAX_STAMP_NS \
+            or type(names) is not list or len(names) != len(checked) \
+            or tuple(names) != checked:
+        return joint_state(stamp_ns, names, position, velocity, effort)
+    t = _new(Time)
+    t.sec = stamp_ns // _NS
+    t.nanosec = stamp_ns % _NS
+    t.__msgtype__ = _TIME_T
+    h = _new(Header)
+    h.stamp = t
+    h.frame_id = ''
+    h.__msgtype__ = _HEADER_T
+    msg = _new(JointState)
+    msg.header = h
+    msg.name = list(checked)
+    msg.position = position.copy()
+    msg.velocity = velocity.copy()
+    msg.effort = effort.copy()
+    msg.__msgtype__ = JOINT_STATE
+    return msg
+
+
+def _clock_trusted(stamp_ns: int) -> Any:
+    """`clock` of an int stamp (ns) without `ns_to_time`'s checks; the same message object."""
+    if type(stamp_ns) is not int or not 0 <= stamp_ns <= _MAX_STAMP_NS:
+        return clock(stamp_ns)  # (converts, or raises naming the stamp)
+    t = _new(Time)
+    t.sec = stamp_ns // _NS
+    t.nanosec = stamp_ns % _NS
+    t.__msgtype__ = _TIME_T
+    msg = _new(Clock)
+    msg.clock = t
+    msg.__msgtype__ = CLOCK
+    return msg
+
+
 def _matrix(values: Any, k: int, n: int, argname: str) -> np.ndarray | None:
     if values is None:
         return None

@@ -105,6 +105,12 @@ class PlantComponent:
             raise ValueError(f'command_timeout must be > 0 s, got {command_timeout!r}')
         self.simulator = simulator
         self.joint_names = list(joint_names)
+        # the names checked once for the trusted message builder (which falls back to the
+        # public, checking one if they change or fail the check: same errors at `update`)
+        try:
+            self._names_checked = rm._checked_names(tuple(self.joint_names), 'names')
+        except (TypeError, ValueError):
+            self._names_checked = ()
         self.n_joints = simulator.n
         self.period_ns = int(round(simulator.dt * 1e9))
         self.command_timeout_ns = int(round(command_timeout * 1e9))
@@ -218,7 +224,7 @@ class PlantComponent:
         if self.measurement_latency_steps:
             self._measurements.append((now_ns, q, qd, effort))
             if len(self._measurements) <= self.measurement_latency_steps:
-                return [(CLOCK, rm.clock(now_ns))]
+                return [(CLOCK, rm._clock_trusted(now_ns))]
             stamp_ns, q, qd, effort = self._measurements.popleft()
         else:
             stamp_ns = now_ns
@@ -229,7 +235,10 @@ class PlantComponent:
         if self.drop_probability > 0.0 and self._rng.random() < self.drop_probability:
             self.dropped += 1
         else:
-            out.append((JOINT_STATES, rm.joint_state(stamp_ns, self.joint_names, q, qd, effort)))
+            # (the simulator's measured state is float64 (n,) and finite, as are the zeros
+            # before the first step: the builder without the array checks)
+            out.append((JOINT_STATES, rm._joint_state_trusted(
+                stamp_ns, self.joint_names, self._names_checked, q, qd, effort)))
         self._last_stamp_ns = stamp_ns
-        out.append((CLOCK, rm.clock(now_ns)))
+        out.append((CLOCK, rm._clock_trusted(now_ns)))
         return out

@@ -222,6 +222,72 @@ def advance_net_torque(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
     return events
 
 
+@_jit
+def actuate_into(cmd: np.ndarray, lower: np.ndarray, upper: np.ndarray, noise: np.ndarray,
+                 use_noise: bool, ripple_sin: np.ndarray, ripple_amp: np.ndarray,
+                 use_ripple: bool, out: np.ndarray, qd: np.ndarray, stuck: np.ndarray,
+                 hold: np.ndarray, coef: np.ndarray, inv_vs: float, tau_f: np.ndarray,
+                 tau_net: np.ndarray) -> None:
+    """
+    `actuate_net_torque` writing τ_command and τ_applied into rows 0 and 1 of ``out`` (6, n).
+
+    ``out`` is the step's output block (rows: τ_command, τ_applied N·m, q rad, q̇ rad/s);
+    the same operations in the same order.
+    """
+    actuate(cmd, lower, upper, noise, use_noise, ripple_sin, ripple_amp, use_ripple, out[0],
+            out[1])
+    stick_slip_net_torque(qd, stuck, hold, coef, inv_vs, out[1], tau_f, tau_net)
+
+
+@_jit
+def advance_finish(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
+                   stuck: np.ndarray, hold: np.ndarray, tau_f: np.ndarray, coef: np.ndarray,
+                   m_diag: np.ndarray, have_m: bool, new: np.ndarray, bound_qd2: float,
+                   bound_q2: float, out: np.ndarray, meas: np.ndarray, sensing: bool,
+                   quantise: bool,
+                   inv_resolution: np.ndarray, resolution: np.ndarray, drive: bool,
+                   q_counted: np.ndarray, v_filtered: np.ndarray, keep: float, gain: float,
+                   use_ripple: bool, ripple_gain: np.ndarray, ripple_phase: np.ndarray,
+                   ripple_arg: np.ndarray) -> int:
+    """
+    Run the step's last substep and its end in one call: advance, bounds, copies, sensing.
+
+    `stick_slip_advance` (returns -1 as it does, nothing changed: the caller fills ``m_diag``
+    and calls again); then, only if Σq̇² < ``bound_qd2`` and Σq² < ``bound_q2`` (squared
+    bounds, rad²/s² and rad², set a little inside the simulator's norm bounds so that this
+    test never accepts a state the exact norm test rejects), the new q, q̇ copied to rows 2,
+    3 of ``out`` (4, n), the sensing (`sense`, if ``sensing``) into rows 0, 1 of ``meas``
+    (2, n) and (if ``use_ripple``) the next step's ripple argument k·G·q + φ into
+    ``ripple_arg`` (the operations of the numpy path's multiply and add); returns the events
+    (>= 0).  Otherwise
+    returns -2 after the advance (nothing copied or sensed): the caller checks the bounds
+    exactly and finishes the step itself.
+    """
+    events = stick_slip_advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new)
+    if events < 0:
+        return events
+    n = q.shape[0]
+    sq = 0.0
+    sv = 0.0
+    for j in range(n):
+        sq += q[j] * q[j]
+        sv += qd[j] * qd[j]
+    if not (sv < bound_qd2 and sq < bound_q2):  # (NaN and overflow fail too)
+        return -2
+    q_new = out[2]
+    qd_new = out[3]
+    for j in range(n):
+        q_new[j] = q[j]
+        qd_new[j] = qd[j]
+    if sensing:
+        sense(q_new, qd_new, quantise, inv_resolution, resolution, drive, q_counted,
+              v_filtered, keep, gain, meas[0], meas[1])
+    if use_ripple:
+        for j in range(n):
+            ripple_arg[j] = ripple_gain[j] * q[j] + ripple_phase[j]
+    return events
+
+
 def fast_entry(kernel: Any, *example: Any) -> Any:
     """
     Return ``kernel``'s compiled entry point for the argument types of ``example``.
@@ -263,4 +329,10 @@ def warm_up() -> None:
                        np.empty(n), qd, stuck, hold, coef, 50.0, tf, net)
     advance_net_torque(q, qd, qdd, 5e-4, stuck, hold, tf, coef, np.ones(n), True, new, True,
                        50.0, np.ones(n), net)
+    out = np.zeros((4, n))
+    actuate_into(qd, -np.ones(n), np.ones(n), z, True, z, z, True, out, qd, stuck, hold, coef,
+                 50.0, tf, net)
+    advance_finish(q, qd, qdd, 5e-4, stuck, hold, tf, coef, np.ones(n), True, new, 1e4, 1e6,
+                   out, np.zeros((2, n)), True, True, np.ones(n), np.ones(n), True, np.zeros(n),
+                   np.zeros(n), 0.5, 2.0, True, np.ones(n), np.zeros(n), np.zeros(n))
     _WARM = True

@@ -363,6 +363,14 @@ class PumaSimulator:
         self._keep = 1.0 - self._vel_alpha
         self._upper = lim  # (private references: the types the kernels were bound for)
         self._ripple_amp = ripple
+        self._ripple_arg = np.zeros(n)  # k·G·q + φ of the next step (`_step_fused`)
+        # the fused step's squared norm bounds: a little inside the exact ones (see
+        # `plant_kernels.advance_finish`: a state near a bound gets the exact check)
+        self._bound_qd2 = (vmax * (1.0 - 1e-9)) ** 2
+        self._bound_q2 = (qmax * (1.0 - 1e-9)) ** 2
+        # `_step_fused` covers the configurations without random sensor or effort noise
+        # (each drawn after the step's sensing); the others run `_step_compiled`
+        self._fusable = not self._noisy and not self._effort_noise
         if self._compiled:
             self._bind_kernels()
         self.reset(np.zeros(n))
@@ -395,6 +403,15 @@ class PumaSimulator:
         self._k_sense = plant_kernels.fast_entry(
             plant_kernels.sense, z(), z(), True, z(), z(), True, z(), z(), float(self._keep),
             float(self._vel_gain), z(), z())
+        block = np.zeros((4, n))
+        self._k_actuate_into = plant_kernels.fast_entry(
+            plant_kernels.actuate_into, z(), z(), z(), z(), True, z(), z(), True, block, z(),
+            b(), z(), coef, inv_vs, z(), z())
+        self._k_finish = plant_kernels.fast_entry(
+            plant_kernels.advance_finish, z(), z(), z(), h, b(), z(), z(), coef, z(), True,
+            z(), 1.0, 1.0, block, np.zeros((2, n)), True, True, z(), z(), True, z(), z(),
+            float(self._keep),
+            float(self._vel_gain), True, z(), z(), z())
 
     # ------------------------------------------------------------------ state
     def _checked(self, name: str, x: object) -> np.ndarray:
@@ -428,6 +445,7 @@ class PumaSimulator:
         self._eff_i = 0
         phases = np.random.default_rng([self.seed, 3]).uniform(0.0, 2.0 * math.pi, self.n)
         self._ripple_phase = phases
+        self._ripple_ready = False  # `_ripple_arg` not yet that of the current state
         # stick-slip state: joints at rest start stuck, held by zero friction
         self._stuck = qd == 0.0
         self._hold = np.zeros(self.n)
@@ -541,7 +559,7 @@ class PumaSimulator:
         if not math.isfinite(sum(cmd.tolist())) and not np.all(np.isfinite(cmd)):
             raise ValueError(f'tau must be finite, got {cmd.tolist()}')
         if self._compiled:
-            return self._step_compiled(cmd)
+            return self._step_fused(cmd) if self._fusable else self._step_compiled(cmd)
         return self._step_numpy(cmd)
 
     def step_valid(self, tau: np.ndarray) -> SimState:
@@ -555,7 +573,7 @@ class PumaSimulator:
             raise SimulationDivergedError(f'simulation already diverged: {self._diverged}; '
                                           'call reset()')
         if self._compiled:
-            return self._step_compiled(tau)
+            return self._step_fused(tau) if self._fusable else self._step_compiled(tau)
         return self._step_numpy(tau)
 
     def _step_numpy(self, cmd: np.ndarray) -> SimState:
@@ -713,6 +731,123 @@ class PumaSimulator:
             tau_applied if source == 'applied' else self._effort(tau_command, tau_applied))
         self._state = st = _make_state(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
                                        tau_applied, q_start, qd_start, tau_command, effort)
+        return st
+
+    def _step_fused(self, cmd: np.ndarray) -> SimState:
+        """
+        `_step_compiled` without random sensor / effort noise, in fewer calls (``cmd`` checked).
+
+        The step's four read-only output vectors (τ_command, τ_applied, q, q̇) are the rows
+        of one fresh (4, n) block, written by the kernels and made read-only at once (each
+        row a read-only view owned by this step's state, never reused); the sensed q, q̇
+        (writeable, as on the other paths) the rows of a fresh (2, n) block; the last
+        substep's kernel also checks the bounds (exactly, in Python, near them), copies the
+        state, senses it and computes the next step's ripple argument.  The same IEEE
+        operations in the same order as `_step_compiled` and the numpy path
+        (test_loop_fast_paths.py, test_speed6_plant.py).
+        """
+        n = self.n
+        state = self._state
+        q_start, qd_start = state.q, state.qd
+        out = np.empty((4, n))
+        meas = np.empty((2, n)) if self._sensing else out
+        noise = self._zero_n
+        use_noise, use_ripple = self._actuator_noise, self._ripple
+        if use_noise:
+            i = self._block_i
+            if i >= self._act_block.shape[0]:
+                self._act_block = self._act_rng.standard_normal((self._block, n))
+                self._act_block *= self.torque_noise
+                i = 0
+            noise = self._act_block[i]
+            self._block_i = i + 1
+        r = self._ripple_sin
+        if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
+            arg = self._ripple_arg
+            if not self._ripple_ready:
+                np.multiply(self._ripple_gain, q_start, out=arg)
+                arg += self._ripple_phase
+            np.sin(arg, out=r)
+            self._ripple_ready = False
+        q, qd = self._q, self._qd
+        stuck, hold, coef, inv_vs = self._stuck, self._hold, self._ss_coef, self._ss_inv_vs
+        tau_f, tau_net = self._tau_f, self._tau_net
+        if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
+            cmd = cmd.copy()
+        self._k_actuate_into(cmd, self._lower, self._upper, noise, use_noise, r,
+                             self._ripple_amp, use_ripple, out, qd, stuck, hold, coef, inv_vs,
+                             tau_f, tau_net)
+        model, data, h, new, m_diag = self.model, self.data, self.h, self._qd_next, \
+            self._m_diag_arr
+        # diag M(q) still cached from an earlier step: the value an event would fetch
+        have_m = self._m_diag is not None and self._step - self._m_diag_step < 10
+        aba = pin.aba
+        qdd_true = None
+        if self.substeps > 1:
+            advance = self._k_advance
+            tau_applied = out[1]
+            for _ in range(self.substeps - 1):
+                qdd = aba(model, data, q, qd, tau_net)
+                if qdd_true is None:
+                    qdd_true = qdd
+                if advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new, True,
+                           inv_vs, tau_applied, tau_net) < 0:
+                    self._mass_diagonal(q)  # fills m_diag (cached over 10 steps)
+                    have_m = True
+                    advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, True, new, True,
+                            inv_vs, tau_applied, tau_net)
+        qdd = aba(model, data, q, qd, tau_net)
+        if qdd_true is None:
+            qdd_true = qdd
+        sensing = self._sensing
+        finish = self._k_finish
+        args = (self._bound_qd2, self._bound_q2, out, meas, sensing, self._quantise,
+                self._inv_resolution, self.encoder_resolution, self._drive_velocity,
+                self._q_counted, self._v_filtered, self._keep, self._vel_gain, use_ripple,
+                self._ripple_gain, self._ripple_phase, self._ripple_arg)
+        rc = finish(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new, *args)
+        if rc == -1:
+            self._mass_diagonal(q)  # fills m_diag (cached over 10 steps)
+            rc = finish(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, True, new, *args)
+        self._step += 1
+        t = self._step * self.dt
+        if rc == -2:  # near or beyond a bound: the exact check, then the rest of the step
+            if not (math.hypot(*qd.tolist()) < self.max_velocity
+                    and math.hypot(*q.tolist()) < self.max_position):
+                self._diverge(t, q, qd, out[1])
+            out[2] = q
+            out[3] = qd
+            if sensing:
+                self._k_sense(out[2], out[3], self._quantise, self._inv_resolution,
+                              self.encoder_resolution, self._drive_velocity, self._q_counted,
+                              self._v_filtered, self._keep, self._vel_gain, meas[0], meas[1])
+        else:
+            self._ripple_ready = use_ripple
+        out.setflags(write=False)
+        qdd_true.setflags(write=False)
+        tau_command, tau_applied, q_new, qd_new = out  # read-only row views
+        if not (use_noise or use_ripple):
+            tau_applied = tau_command  # as the numpy path: one array (the same values)
+        if sensing:
+            qm, qdm = meas
+        else:
+            qm, qdm = q_new, qd_new
+        effort = tau_command if self.effort_source == 'commanded' else tau_applied
+        st = _new_object(SimState)
+        s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = _STATE_SETTERS
+        s0(st, t)
+        s1(st, self._step)
+        s2(st, q_new)
+        s3(st, qd_new)
+        s4(st, qm)
+        s5(st, qdm)
+        s6(st, qdd_true)
+        s7(st, tau_applied)
+        s8(st, q_start)
+        s9(st, qd_start)
+        s10(st, tau_command)
+        s11(st, effort)
+        self._state = st
         return st
 
     def _mass_diagonal(self, q: np.ndarray) -> list[float]:
