@@ -223,23 +223,6 @@ def advance_net_torque(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
 
 
 @_jit
-def actuate_into(cmd: np.ndarray, lower: np.ndarray, upper: np.ndarray, noise: np.ndarray,
-                 use_noise: bool, ripple_sin: np.ndarray, ripple_amp: np.ndarray,
-                 use_ripple: bool, out: np.ndarray, qd: np.ndarray, stuck: np.ndarray,
-                 hold: np.ndarray, coef: np.ndarray, inv_vs: float, tau_f: np.ndarray,
-                 tau_net: np.ndarray) -> None:
-    """
-    `actuate_net_torque` writing τ_command and τ_applied into rows 0 and 1 of ``out`` (6, n).
-
-    ``out`` is the step's output block (rows: τ_command, τ_applied N·m, q rad, q̇ rad/s);
-    the same operations in the same order.
-    """
-    actuate(cmd, lower, upper, noise, use_noise, ripple_sin, ripple_amp, use_ripple, out[0],
-            out[1])
-    stick_slip_net_torque(qd, stuck, hold, coef, inv_vs, out[1], tau_f, tau_net)
-
-
-@_jit
 def advance_finish(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
                    stuck: np.ndarray, hold: np.ndarray, tau_f: np.ndarray, coef: np.ndarray,
                    m_diag: np.ndarray, have_m: bool, new: np.ndarray, bound_qd2: float,
@@ -288,6 +271,70 @@ def advance_finish(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
     return events
 
 
+# Packed arguments of the fused step (`PumaSimulator._step_fused`): each kernel argument costs
+# ≈ 0.03–0.05 µs to unbox, so the simulator's vectors travel as the rows of three arrays.
+#: rows of the work array W (n,)-vectors, state and scratch, float64 (rad, rad/s, N·m)
+W_Q, W_QD, W_HOLD, W_TAU_F, W_TAU_NET, W_NEW, W_MDIAG, W_QC, W_VF, W_RARG, W_RSIN = range(11)
+W_ROWS = 11
+#: rows of the constants C: effort limits (lower, upper), ripple amplitude, the 6 friction
+#: coefficient rows (``coef``), 1/encoder resolution, resolution, k·G, ripple phase φ
+C_LOWER, C_UPPER, C_AMP, C_COEF, C_INVRES, C_RES, C_RGAIN, C_RPHASE = 0, 1, 2, 3, 9, 10, 11, 12
+C_ROWS = 13
+#: the scalars S: h (s), 1/v_s (s/rad), squared bounds on ‖q̇‖ and ‖q‖, filter keep, gain
+S_H, S_INV_VS, S_BOUND_QD2, S_BOUND_Q2, S_KEEP, S_GAIN = range(6)
+#: the flags F (bool): actuator noise, ripple, sensing, quantise, drive velocity
+F_NOISE, F_RIPPLE, F_SENSING, F_QUANTISE, F_DRIVE = range(5)
+
+
+@_jit
+def packed_actuate(cmd: np.ndarray, act_block: np.ndarray, i: int, out: np.ndarray,
+                   stuck: np.ndarray, w: np.ndarray, c: np.ndarray, f: np.ndarray,
+                   s: np.ndarray) -> None:
+    """
+    `actuate_net_torque` on the packed arguments: τ_command, τ_applied into ``out`` rows 0, 1.
+
+    The actuator noise is row ``i`` of ``act_block`` (read only if F_NOISE), the ripple's
+    sine the row W_RSIN (if F_RIPPLE); then the first substep's friction and τ_net.  The
+    same operations in the same order as `actuate` + `stick_slip_net_torque`.
+    """
+    use_noise = f[F_NOISE]
+    use_ripple = f[F_RIPPLE]
+    for j in range(cmd.shape[0]):
+        x = cmd[j]
+        lo = c[C_LOWER, j]
+        x = x if x >= lo else lo  # np.maximum (the command is finite)
+        hi = c[C_UPPER, j]
+        x = x if x <= hi else hi  # np.minimum (an inf limit keeps x)
+        out[0, j] = x
+        a = x + act_block[i, j] if use_noise else x
+        if use_ripple:
+            a = a + w[W_RSIN, j] * c[C_AMP, j]
+        out[1, j] = a
+    stick_slip_net_torque(w[W_QD], stuck, w[W_HOLD], c[C_COEF:C_COEF + 6], s[S_INV_VS],
+                          out[1], w[W_TAU_F], w[W_TAU_NET])
+
+
+@_jit
+def packed_advance(qdd: np.ndarray, stuck: np.ndarray, have_m: bool, out: np.ndarray,
+                   w: np.ndarray, c: np.ndarray, s: np.ndarray) -> int:
+    """`advance_net_torque` (a substep before the last) on the packed arguments."""
+    return advance_net_torque(w[W_Q], w[W_QD], qdd, s[S_H], stuck, w[W_HOLD], w[W_TAU_F],
+                              c[C_COEF:C_COEF + 6], w[W_MDIAG], have_m, w[W_NEW], True,
+                              s[S_INV_VS], out[1], w[W_TAU_NET])
+
+
+@_jit
+def packed_finish(qdd: np.ndarray, stuck: np.ndarray, have_m: bool, out: np.ndarray,
+                  meas: np.ndarray, w: np.ndarray, c: np.ndarray, f: np.ndarray,
+                  s: np.ndarray) -> int:
+    """`advance_finish` (the last substep and the step's end) on the packed arguments."""
+    return advance_finish(w[W_Q], w[W_QD], qdd, s[S_H], stuck, w[W_HOLD], w[W_TAU_F],
+                          c[C_COEF:C_COEF + 6], w[W_MDIAG], have_m, w[W_NEW], s[S_BOUND_QD2],
+                          s[S_BOUND_Q2], out, meas, f[F_SENSING], f[F_QUANTISE], c[C_INVRES],
+                          c[C_RES], f[F_DRIVE], w[W_QC], w[W_VF], s[S_KEEP], s[S_GAIN],
+                          f[F_RIPPLE], c[C_RGAIN], c[C_RPHASE], w[W_RARG])
+
+
 def fast_entry(kernel: Any, *example: Any) -> Any:
     """
     Return ``kernel``'s compiled entry point for the argument types of ``example``.
@@ -330,9 +377,12 @@ def warm_up() -> None:
     advance_net_torque(q, qd, qdd, 5e-4, stuck, hold, tf, coef, np.ones(n), True, new, True,
                        50.0, np.ones(n), net)
     out = np.zeros((4, n))
-    actuate_into(qd, -np.ones(n), np.ones(n), z, True, z, z, True, out, qd, stuck, hold, coef,
-                 50.0, tf, net)
     advance_finish(q, qd, qdd, 5e-4, stuck, hold, tf, coef, np.ones(n), True, new, 1e4, 1e6,
                    out, np.zeros((2, n)), True, True, np.ones(n), np.ones(n), True, np.zeros(n),
                    np.zeros(n), 0.5, 2.0, True, np.ones(n), np.zeros(n), np.zeros(n))
+    w, c = np.zeros((W_ROWS, n)), np.ones((C_ROWS, n))
+    f, sc = np.ones(5, dtype=bool), np.array([5e-4, 50.0, 1e4, 1e6, 0.5, 2.0])
+    packed_actuate(qd, np.zeros((3, n)), 1, out, stuck, w, c, f, sc)
+    packed_advance(qdd, stuck, True, out, w, c, sc)
+    packed_finish(qdd, stuck, True, out, np.zeros((2, n)), w, c, f, sc)
     _WARM = True

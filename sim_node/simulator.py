@@ -353,21 +353,35 @@ class PumaSimulator:
             self._compiled = False
         self._block = 1000  # noise samples drawn per generator call
         self._lower = -lim
-        self._tau_f = np.zeros(n)
-        self._tau_net = np.zeros(n)
+        # The float state and work vectors (q, q̇, stick-slip hold torque, friction, net
+        # torque, next q̇, diag M, counted q, filtered drive velocity, ripple argument k·G·q + φ
+        # of the next step and its sine): views of the rows of one array, which the fused
+        # step's kernels take as one argument (`plant_kernels.W_*`); every path updates
+        # them in place.
+        pk = plant_kernels
+        self._work = np.zeros((pk.W_ROWS, n))
+        (self._q, self._qd, self._hold, self._tau_f, self._tau_net, self._qd_next,
+         self._m_diag_arr, self._q_counted, self._v_filtered, self._ripple_arg,
+         self._ripple_sin) = self._work
         self._qdd = np.zeros(n)
-        self._qd_next = np.zeros(n)
-        self._m_diag_arr = np.zeros(n)
         self._zero_n = np.zeros(n)
-        self._ripple_sin = np.zeros(n)
         self._keep = 1.0 - self._vel_alpha
         self._upper = lim  # (private references: the types the kernels were bound for)
         self._ripple_amp = ripple
-        self._ripple_arg = np.zeros(n)  # k·G·q + φ of the next step (`_step_fused`)
-        # the fused step's squared norm bounds: a little inside the exact ones (see
-        # `plant_kernels.advance_finish`: a state near a bound gets the exact check)
-        self._bound_qd2 = (vmax * (1.0 - 1e-9)) ** 2
-        self._bound_q2 = (qmax * (1.0 - 1e-9)) ** 2
+        # the fused step's constants (`plant_kernels.C_*`, `S_*`, `F_*`); its squared norm
+        # bounds lie a little inside the exact ones (a state near a bound gets the exact
+        # check, see `plant_kernels.advance_finish`); the ripple phase is set by `reset`
+        consts = self._consts = np.zeros((pk.C_ROWS, n))
+        consts[pk.C_LOWER], consts[pk.C_UPPER], consts[pk.C_AMP] = -lim, lim, ripple
+        if self._stick_slip:
+            consts[pk.C_COEF:pk.C_COEF + 6] = self._ss_coef
+        consts[pk.C_INVRES], consts[pk.C_RES] = self._inv_resolution, self.encoder_resolution
+        consts[pk.C_RGAIN] = self._ripple_gain
+        self._scalars = np.array([h, self._ss_inv_vs if self._stick_slip else 0.0,
+                                  (vmax * (1.0 - 1e-9)) ** 2, (qmax * (1.0 - 1e-9)) ** 2,
+                                  self._keep, self._vel_gain])
+        self._flags = np.array([self._actuator_noise, self._ripple, self._sensing,
+                                self._quantise, self._drive_velocity], dtype=bool)
         # `_step_fused` covers the configurations without random sensor or effort noise
         # (each drawn after the step's sensing); the others run `_step_compiled`
         self._fusable = not self._noisy and not self._effort_noise
@@ -403,15 +417,14 @@ class PumaSimulator:
         self._k_sense = plant_kernels.fast_entry(
             plant_kernels.sense, z(), z(), True, z(), z(), True, z(), z(), float(self._keep),
             float(self._vel_gain), z(), z())
-        block = np.zeros((4, n))
-        self._k_actuate_into = plant_kernels.fast_entry(
-            plant_kernels.actuate_into, z(), z(), z(), z(), True, z(), z(), True, block, z(),
-            b(), z(), coef, inv_vs, z(), z())
-        self._k_finish = plant_kernels.fast_entry(
-            plant_kernels.advance_finish, z(), z(), z(), h, b(), z(), z(), coef, z(), True,
-            z(), 1.0, 1.0, block, np.zeros((2, n)), True, True, z(), z(), True, z(), z(),
-            float(self._keep),
-            float(self._vel_gain), True, z(), z(), z())
+        pk = plant_kernels
+        block, w, c = np.zeros((4, n)), np.zeros((pk.W_ROWS, n)), np.zeros((pk.C_ROWS, n))
+        f, sc = np.zeros(5, dtype=bool), np.zeros(6)
+        self._p_actuate = pk.fast_entry(pk.packed_actuate, z(), np.zeros((0, n)), 0, block, b(),
+                                        w, c, f, sc)
+        self._p_advance = pk.fast_entry(pk.packed_advance, z(), b(), True, block, w, c, sc)
+        self._p_finish = pk.fast_entry(pk.packed_finish, z(), b(), True, block,
+                                       np.zeros((2, n)), w, c, f, sc)
 
     # ------------------------------------------------------------------ state
     def _checked(self, name: str, x: object) -> np.ndarray:
@@ -430,8 +443,8 @@ class PumaSimulator:
         if np.linalg.norm(qd) >= self.max_velocity or np.linalg.norm(q) >= self.max_position:
             raise ValueError(f'q0/qd0 must have norms below max_position={self.max_position} '
                              f'rad / max_velocity={self.max_velocity} rad/s')
-        self._q = q
-        self._qd = qd
+        self._q[:] = q  # (in place: rows of the work array)
+        self._qd[:] = qd
         self._step = 0
         self._diverged: str | None = None
         self._rng = np.random.default_rng(self.seed)
@@ -445,15 +458,16 @@ class PumaSimulator:
         self._eff_i = 0
         phases = np.random.default_rng([self.seed, 3]).uniform(0.0, 2.0 * math.pi, self.n)
         self._ripple_phase = phases
+        self._consts[plant_kernels.C_RPHASE] = phases
         self._ripple_ready = False  # `_ripple_arg` not yet that of the current state
         # stick-slip state: joints at rest start stuck, held by zero friction
         self._stuck = qd == 0.0
-        self._hold = np.zeros(self.n)
+        self._hold[:] = 0.0
         self._m_diag: list[float] | None = None
         self._m_diag_step = 0
         # drive velocity estimator state: last counted position, filter output
-        self._q_counted = self._count(q)
-        self._v_filtered = qd.copy()
+        self._q_counted[:] = self._count(q)
+        self._v_filtered[:] = qd
         qm, qdm = self._measure(q, qd, first=True)
         zero = np.zeros(self.n)
         self._state = SimState(0.0, 0, q.copy(), qd.copy(), qm, qdm, zero, zero, q.copy(),
@@ -500,7 +514,7 @@ class PumaSimulator:
                 v = vf.copy()
             else:
                 v = qd.copy()
-            self._q_counted = qc
+            self._q_counted[:] = qc
             q, qd = qc, v
         if not self._noisy:
             return q.copy(), qd.copy()
@@ -742,73 +756,51 @@ class PumaSimulator:
         row a read-only view owned by this step's state, never reused); the sensed q, q̇
         (writeable, as on the other paths) the rows of a fresh (2, n) block; the last
         substep's kernel also checks the bounds (exactly, in Python, near them), copies the
-        state, senses it and computes the next step's ripple argument.  The same IEEE
-        operations in the same order as `_step_compiled` and the numpy path
-        (test_loop_fast_paths.py, test_speed6_plant.py).
+        state, senses it and computes the next step's ripple argument; the kernels take the
+        simulator's vectors packed (`plant_kernels.packed_*`).  The same IEEE operations in
+        the same order as `_step_compiled` and the numpy path (test_loop_fast_paths.py,
+        test_speed6_plant.py).
         """
         n = self.n
         state = self._state
         q_start, qd_start = state.q, state.qd
         out = np.empty((4, n))
-        meas = np.empty((2, n)) if self._sensing else out
-        noise = self._zero_n
+        sensing = self._sensing
+        meas = np.empty((2, n)) if sensing else out
         use_noise, use_ripple = self._actuator_noise, self._ripple
+        i = self._block_i
         if use_noise:
-            i = self._block_i
             if i >= self._act_block.shape[0]:
                 self._act_block = self._act_rng.standard_normal((self._block, n))
                 self._act_block *= self.torque_noise
                 i = 0
-            noise = self._act_block[i]
             self._block_i = i + 1
-        r = self._ripple_sin
         if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
             arg = self._ripple_arg
             if not self._ripple_ready:
                 np.multiply(self._ripple_gain, q_start, out=arg)
                 arg += self._ripple_phase
-            np.sin(arg, out=r)
+            np.sin(arg, out=self._ripple_sin)
             self._ripple_ready = False
-        q, qd = self._q, self._qd
-        stuck, hold, coef, inv_vs = self._stuck, self._hold, self._ss_coef, self._ss_inv_vs
-        tau_f, tau_net = self._tau_f, self._tau_net
+        stuck, w, c, f, sc = self._stuck, self._work, self._consts, self._flags, self._scalars
         if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
             cmd = cmd.copy()
-        self._k_actuate_into(cmd, self._lower, self._upper, noise, use_noise, r,
-                             self._ripple_amp, use_ripple, out, qd, stuck, hold, coef, inv_vs,
-                             tau_f, tau_net)
-        model, data, h, new, m_diag = self.model, self.data, self.h, self._qd_next, \
-            self._m_diag_arr
+        self._p_actuate(cmd, self._act_block, i, out, stuck, w, c, f, sc)
+        model, data, q, qd, tau_net = self.model, self.data, self._q, self._qd, self._tau_net
         # diag M(q) still cached from an earlier step: the value an event would fetch
         have_m = self._m_diag is not None and self._step - self._m_diag_step < 10
         aba = pin.aba
-        qdd_true = None
-        if self.substeps > 1:
-            advance = self._k_advance
-            tau_applied = out[1]
-            for _ in range(self.substeps - 1):
-                qdd = aba(model, data, q, qd, tau_net)
-                if qdd_true is None:
-                    qdd_true = qdd
-                if advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new, True,
-                           inv_vs, tau_applied, tau_net) < 0:
-                    self._mass_diagonal(q)  # fills m_diag (cached over 10 steps)
-                    have_m = True
-                    advance(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, True, new, True,
-                            inv_vs, tau_applied, tau_net)
-        qdd = aba(model, data, q, qd, tau_net)
-        if qdd_true is None:
-            qdd_true = qdd
-        sensing = self._sensing
-        finish = self._k_finish
-        args = (self._bound_qd2, self._bound_q2, out, meas, sensing, self._quantise,
-                self._inv_resolution, self.encoder_resolution, self._drive_velocity,
-                self._q_counted, self._v_filtered, self._keep, self._vel_gain, use_ripple,
-                self._ripple_gain, self._ripple_phase, self._ripple_arg)
-        rc = finish(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, have_m, new, *args)
+        qdd_true = qdd = aba(model, data, q, qd, tau_net)
+        for _ in range(self.substeps - 1):
+            if self._p_advance(qdd, stuck, have_m, out, w, c, sc) < 0:
+                self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
+                have_m = True
+                self._p_advance(qdd, stuck, True, out, w, c, sc)
+            qdd = aba(model, data, q, qd, tau_net)
+        rc = self._p_finish(qdd, stuck, have_m, out, meas, w, c, f, sc)
         if rc == -1:
-            self._mass_diagonal(q)  # fills m_diag (cached over 10 steps)
-            rc = finish(q, qd, qdd, h, stuck, hold, tau_f, coef, m_diag, True, new, *args)
+            self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
+            rc = self._p_finish(qdd, stuck, True, out, meas, w, c, f, sc)
         self._step += 1
         t = self._step * self.dt
         if rc == -2:  # near or beyond a bound: the exact check, then the rest of the step

@@ -164,8 +164,10 @@ def test_fused_step_near_and_beyond_the_bounds_is_the_numpy_path():
     fused, ref = _pair(max_velocity=6.0, torque_ripple=0.3, ripple_cycles=2.0,
                        encoder_counts=1000.0, velocity_source='drive')
     exact = _count_exact_checks(fused)
+    bound = fused._scalars[plant_kernels.S_BOUND_QD2]
     for k in range(60):
-        fused._bound_qd2 = 0.0 if k % 3 else fused._bound_q2  # every third step the kernel's
+        # every third step the kernel's test passes, the others the exact check runs
+        fused._scalars[plant_kernels.S_BOUND_QD2] = 0.0 if k % 3 else bound
         _same(fused.step(push * 0.1), ref.step(push * 0.1), k)
         assert fused._ripple_ready == (k % 3 == 0)
     assert len(exact) == 40
