@@ -200,10 +200,14 @@ class PlantComponent:
                     f'after {last}'
                 )
             latency = self.command_latency_steps
-            if latency:
+            if latency:  # (`_apply_due_commands(last)` inline)
                 pending = self._pending
-                if pending and pending[0][0] <= last - latency * self.period_ns:
-                    self._apply_due_commands(last)
+                delay = latency * self.period_ns
+                due = last - delay
+                while pending and pending[0][0] <= due:
+                    received, self._command = pending.popleft()
+                    # the timeout counts from the time the command takes effect
+                    self._command_time_ns = received + delay
             # the current command (`_current_command`'s common case inline: a fresh command)
             received = self._command_time_ns
             if received is not None and now_ns - received <= self.command_timeout_ns:
@@ -220,7 +224,6 @@ class PlantComponent:
         self._last_update_ns = now_ns
         self._now_ns = now_ns
         self._last_effort = effort
-        out = []
         if self.measurement_latency_steps:
             self._measurements.append((now_ns, q, qd, effort))
             if len(self._measurements) <= self.measurement_latency_steps:
@@ -232,13 +235,12 @@ class PlantComponent:
             half = 0.45 * self.period_ns
             dev = min(max(self._rng.standard_normal() * self.stamp_jitter_ns, -half), half)
             stamp_ns = max(stamp_ns + int(round(dev)), self._last_stamp_ns + 1)
+        self._last_stamp_ns = stamp_ns
         if self.drop_probability > 0.0 and self._rng.random() < self.drop_probability:
             self.dropped += 1
-        else:
-            # (the simulator's measured state is float64 (n,) and finite, as are the zeros
-            # before the first step: the builder without the array checks)
-            out.append((JOINT_STATES, rm._joint_state_trusted(
-                stamp_ns, self.joint_names, self._names_checked, q, qd, effort)))
-        self._last_stamp_ns = stamp_ns
-        out.append((CLOCK, rm._clock_trusted(now_ns)))
-        return out
+            return [(CLOCK, rm._clock_trusted(now_ns))]
+        # (the simulator's measured state is float64 (n,) and finite, as are the zeros before
+        # the first step: the builder without the array checks)
+        return [(JOINT_STATES, rm._joint_state_trusted(stamp_ns, self.joint_names,
+                                                       self._names_checked, q, qd, effort)),
+                (CLOCK, rm._clock_trusted(now_ns))]

@@ -226,8 +226,8 @@ def advance_net_torque(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
 def advance_finish(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
                    stuck: np.ndarray, hold: np.ndarray, tau_f: np.ndarray, coef: np.ndarray,
                    m_diag: np.ndarray, have_m: bool, new: np.ndarray, bound_qd2: float,
-                   bound_q2: float, out: np.ndarray, meas: np.ndarray, sensing: bool,
-                   quantise: bool,
+                   bound_q2: float, out: np.ndarray, q_meas: np.ndarray,
+                   qd_meas: np.ndarray, sensing: bool, quantise: bool,
                    inv_resolution: np.ndarray, resolution: np.ndarray, drive: bool,
                    q_counted: np.ndarray, v_filtered: np.ndarray, keep: float, gain: float,
                    use_ripple: bool, ripple_gain: np.ndarray, ripple_phase: np.ndarray,
@@ -239,8 +239,8 @@ def advance_finish(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
     and calls again); then, only if Σq̇² < ``bound_qd2`` and Σq² < ``bound_q2`` (squared
     bounds, rad²/s² and rad², set a little inside the simulator's norm bounds so that this
     test never accepts a state the exact norm test rejects), the new q, q̇ copied to rows 2,
-    3 of ``out`` (4, n), the sensing (`sense`, if ``sensing``) into rows 0, 1 of ``meas``
-    (2, n) and (if ``use_ripple``) the next step's ripple argument k·G·q + φ into
+    3 of ``out`` (4, n), the sensing (`sense`, if ``sensing``) into ``q_meas``, ``qd_meas``
+    (n,) and (if ``use_ripple``) the next step's ripple argument k·G·q + φ into
     ``ripple_arg`` (the operations of the numpy path's multiply and add); returns the events
     (>= 0).  Otherwise
     returns -2 after the advance (nothing copied or sensed): the caller checks the bounds
@@ -264,7 +264,7 @@ def advance_finish(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, h: float,
         qd_new[j] = qd[j]
     if sensing:
         sense(q_new, qd_new, quantise, inv_resolution, resolution, drive, q_counted,
-              v_filtered, keep, gain, meas[0], meas[1])
+              v_filtered, keep, gain, q_meas, qd_meas)
     if use_ripple:
         for j in range(n):
             ripple_arg[j] = ripple_gain[j] * q[j] + ripple_phase[j]
@@ -325,13 +325,14 @@ def packed_advance(qdd: np.ndarray, stuck: np.ndarray, have_m: bool, out: np.nda
 
 @_jit
 def packed_finish(qdd: np.ndarray, stuck: np.ndarray, have_m: bool, out: np.ndarray,
-                  meas: np.ndarray, w: np.ndarray, c: np.ndarray, f: np.ndarray,
-                  s: np.ndarray) -> int:
+                  q_meas: np.ndarray, qd_meas: np.ndarray, w: np.ndarray, c: np.ndarray,
+                  f: np.ndarray, s: np.ndarray) -> int:
     """`advance_finish` (the last substep and the step's end) on the packed arguments."""
     return advance_finish(w[W_Q], w[W_QD], qdd, s[S_H], stuck, w[W_HOLD], w[W_TAU_F],
                           c[C_COEF:C_COEF + 6], w[W_MDIAG], have_m, w[W_NEW], s[S_BOUND_QD2],
-                          s[S_BOUND_Q2], out, meas, f[F_SENSING], f[F_QUANTISE], c[C_INVRES],
-                          c[C_RES], f[F_DRIVE], w[W_QC], w[W_VF], s[S_KEEP], s[S_GAIN],
+                          s[S_BOUND_Q2], out, q_meas, qd_meas, f[F_SENSING], f[F_QUANTISE],
+                          c[C_INVRES], c[C_RES], f[F_DRIVE], w[W_QC], w[W_VF], s[S_KEEP],
+                          s[S_GAIN],
                           f[F_RIPPLE], c[C_RGAIN], c[C_RPHASE], w[W_RARG])
 
 
@@ -378,11 +379,11 @@ def warm_up() -> None:
                        50.0, np.ones(n), net)
     out = np.zeros((4, n))
     advance_finish(q, qd, qdd, 5e-4, stuck, hold, tf, coef, np.ones(n), True, new, 1e4, 1e6,
-                   out, np.zeros((2, n)), True, True, np.ones(n), np.ones(n), True, np.zeros(n),
-                   np.zeros(n), 0.5, 2.0, True, np.ones(n), np.zeros(n), np.zeros(n))
+                   out, np.zeros(n), np.zeros(n), True, True, np.ones(n), np.ones(n), True,
+                   np.zeros(n), np.zeros(n), 0.5, 2.0, True, np.ones(n), np.zeros(n), np.zeros(n))
     w, c = np.zeros((W_ROWS, n)), np.ones((C_ROWS, n))
     f, sc = np.ones(5, dtype=bool), np.array([5e-4, 50.0, 1e4, 1e6, 0.5, 2.0])
     packed_actuate(qd, np.zeros((3, n)), 1, out, stuck, w, c, f, sc)
     packed_advance(qdd, stuck, True, out, w, c, sc)
-    packed_finish(qdd, stuck, True, out, np.zeros((2, n)), w, c, f, sc)
+    packed_finish(qdd, stuck, True, out, np.zeros(n), np.zeros(n), w, c, f, sc)
     _WARM = True

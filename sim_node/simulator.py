@@ -423,8 +423,8 @@ class PumaSimulator:
         self._p_actuate = pk.fast_entry(pk.packed_actuate, z(), np.zeros((0, n)), 0, block, b(),
                                         w, c, f, sc)
         self._p_advance = pk.fast_entry(pk.packed_advance, z(), b(), True, block, w, c, sc)
-        self._p_finish = pk.fast_entry(pk.packed_finish, z(), b(), True, block,
-                                       np.zeros((2, n)), w, c, f, sc)
+        self._p_finish = pk.fast_entry(pk.packed_finish, z(), b(), True, block, z(), z(), w,
+                                       c, f, sc)
 
     # ------------------------------------------------------------------ state
     def _checked(self, name: str, x: object) -> np.ndarray:
@@ -754,7 +754,7 @@ class PumaSimulator:
         The step's four read-only output vectors (τ_command, τ_applied, q, q̇) are the rows
         of one fresh (4, n) block, written by the kernels and made read-only at once (each
         row a read-only view owned by this step's state, never reused); the sensed q, q̇
-        (writeable, as on the other paths) the rows of a fresh (2, n) block; the last
+        (writeable, as on the other paths) fresh (n,) arrays; the last
         substep's kernel also checks the bounds (exactly, in Python, near them), copies the
         state, senses it and computes the next step's ripple argument; the kernels take the
         simulator's vectors packed (`plant_kernels.packed_*`).  The same IEEE operations in
@@ -766,7 +766,10 @@ class PumaSimulator:
         q_start, qd_start = state.q, state.qd
         out = np.empty((4, n))
         sensing = self._sensing
-        meas = np.empty((2, n)) if sensing else out
+        if sensing:
+            qm, qdm = np.empty(n), np.empty(n)
+        else:
+            qm = qdm = self._zero_n  # (not written: sensing off)
         use_noise, use_ripple = self._actuator_noise, self._ripple
         i = self._block_i
         if use_noise:
@@ -780,7 +783,7 @@ class PumaSimulator:
             if not self._ripple_ready:
                 np.multiply(self._ripple_gain, q_start, out=arg)
                 arg += self._ripple_phase
-            np.sin(arg, out=self._ripple_sin)
+            np.sin(arg, self._ripple_sin)
             self._ripple_ready = False
         stuck, w, c, f, sc = self._stuck, self._work, self._consts, self._flags, self._scalars
         if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
@@ -797,10 +800,10 @@ class PumaSimulator:
                 have_m = True
                 self._p_advance(qdd, stuck, True, out, w, c, sc)
             qdd = aba(model, data, q, qd, tau_net)
-        rc = self._p_finish(qdd, stuck, have_m, out, meas, w, c, f, sc)
+        rc = self._p_finish(qdd, stuck, have_m, out, qm, qdm, w, c, f, sc)
         if rc == -1:
             self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
-            rc = self._p_finish(qdd, stuck, True, out, meas, w, c, f, sc)
+            rc = self._p_finish(qdd, stuck, True, out, qm, qdm, w, c, f, sc)
         self._step += 1
         t = self._step * self.dt
         if rc == -2:  # near or beyond a bound: the exact check, then the rest of the step
@@ -812,7 +815,7 @@ class PumaSimulator:
             if sensing:
                 self._k_sense(out[2], out[3], self._quantise, self._inv_resolution,
                               self.encoder_resolution, self._drive_velocity, self._q_counted,
-                              self._v_filtered, self._keep, self._vel_gain, meas[0], meas[1])
+                              self._v_filtered, self._keep, self._vel_gain, qm, qdm)
         else:
             self._ripple_ready = use_ripple
         out.setflags(write=False)
@@ -820,9 +823,7 @@ class PumaSimulator:
         tau_command, tau_applied, q_new, qd_new = out  # read-only row views
         if not (use_noise or use_ripple):
             tau_applied = tau_command  # as the numpy path: one array (the same values)
-        if sensing:
-            qm, qdm = meas
-        else:
+        if not sensing:
             qm, qdm = q_new, qd_new
         effort = tau_command if self.effort_source == 'commanded' else tau_applied
         st = _new_object(SimState)
