@@ -425,6 +425,14 @@ class PumaSimulator:
         self._p_advance = pk.fast_entry(pk.packed_advance, z(), b(), True, block, w, c, sc)
         self._p_finish = pk.fast_entry(pk.packed_finish, z(), b(), True, block, z(), z(), w,
                                        c, f, sc)
+        # what `_step_fused` reads every step and never changes after construction, in one
+        # tuple (one unpack instead of ~20 attribute loads)
+        self._fused_context = (
+            n, self.model, self.data, pin.aba, self._q, self._qd, self._tau_net, self._work,
+            self._consts, self._flags, self._scalars, self._p_actuate, self._p_advance,
+            self._p_finish, range(self.substeps - 1), self._sensing, self._actuator_noise,
+            self._ripple, self._ripple_arg, self._ripple_sin, self._ripple_gain, self._zero_n,
+            self.effort_source == 'commanded', np.empty, np.sin)
 
     # ------------------------------------------------------------------ state
     def _checked(self, name: str, x: object) -> np.ndarray:
@@ -761,16 +769,16 @@ class PumaSimulator:
         the same order as `_step_compiled` and the numpy path (test_loop_fast_paths.py,
         test_speed6_plant.py).
         """
-        n = self.n
+        (n, model, data, aba, q, qd, tau_net, w, c, f, sc, p_actuate, p_advance, p_finish,
+         more_substeps, sensing, use_noise, use_ripple, arg, rsin, rgain, zero, commanded,
+         empty, sin) = self._fused_context
         state = self._state
         q_start, qd_start = state.q, state.qd
-        out = np.empty((4, n))
-        sensing = self._sensing
+        out = empty((4, n))
         if sensing:
-            qm, qdm = np.empty(n), np.empty(n)
+            qm, qdm = empty(n), empty(n)
         else:
-            qm = qdm = self._zero_n  # (not written: sensing off)
-        use_noise, use_ripple = self._actuator_noise, self._ripple
+            qm = qdm = zero  # (not written: sensing off)
         i = self._block_i
         if use_noise:
             if i >= self._act_block.shape[0]:
@@ -779,31 +787,28 @@ class PumaSimulator:
                 i = 0
             self._block_i = i + 1
         if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
-            arg = self._ripple_arg
             if not self._ripple_ready:
-                np.multiply(self._ripple_gain, q_start, out=arg)
+                np.multiply(rgain, q_start, out=arg)
                 arg += self._ripple_phase
-            np.sin(arg, self._ripple_sin)
+            sin(arg, rsin)
             self._ripple_ready = False
-        stuck, w, c, f, sc = self._stuck, self._work, self._consts, self._flags, self._scalars
+        stuck = self._stuck
         if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
             cmd = cmd.copy()
-        self._p_actuate(cmd, self._act_block, i, out, stuck, w, c, f, sc)
-        model, data, q, qd, tau_net = self.model, self.data, self._q, self._qd, self._tau_net
+        p_actuate(cmd, self._act_block, i, out, stuck, w, c, f, sc)
         # diag M(q) still cached from an earlier step: the value an event would fetch
         have_m = self._m_diag is not None and self._step - self._m_diag_step < 10
-        aba = pin.aba
         qdd_true = qdd = aba(model, data, q, qd, tau_net)
-        for _ in range(self.substeps - 1):
-            if self._p_advance(qdd, stuck, have_m, out, w, c, sc) < 0:
+        for _ in more_substeps:
+            if p_advance(qdd, stuck, have_m, out, w, c, sc) < 0:
                 self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
                 have_m = True
-                self._p_advance(qdd, stuck, True, out, w, c, sc)
+                p_advance(qdd, stuck, True, out, w, c, sc)
             qdd = aba(model, data, q, qd, tau_net)
-        rc = self._p_finish(qdd, stuck, have_m, out, qm, qdm, w, c, f, sc)
+        rc = p_finish(qdd, stuck, have_m, out, qm, qdm, w, c, f, sc)
         if rc == -1:
             self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
-            rc = self._p_finish(qdd, stuck, True, out, qm, qdm, w, c, f, sc)
+            rc = p_finish(qdd, stuck, True, out, qm, qdm, w, c, f, sc)
         self._step += 1
         t = self._step * self.dt
         if rc == -2:  # near or beyond a bound: the exact check, then the rest of the step
@@ -825,7 +830,7 @@ class PumaSimulator:
             tau_applied = tau_command  # as the numpy path: one array (the same values)
         if not sensing:
             qm, qdm = q_new, qd_new
-        effort = tau_command if self.effort_source == 'commanded' else tau_applied
+        effort = tau_command if commanded else tau_applied
         st = _new_object(SimState)
         s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = _STATE_SETTERS
         s0(st, t)
