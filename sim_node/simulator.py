@@ -353,16 +353,38 @@ class PumaSimulator:
             self._compiled = False
         self._block = 1000  # noise samples drawn per generator call
         self._lower = -lim
-        self._tau_f = np.zeros(n)
-        self._tau_net = np.zeros(n)
+        # The float state and work vectors (q, q̇, stick-slip hold torque, friction, net
+        # torque, next q̇, diag M, counted q, filtered drive velocity, ripple argument k·G·q + φ
+        # of the next step and its sine): views of the rows of one array, which the fused
+        # step's kernels take as one argument (`plant_kernels.W_*`); every path updates
+        # them in place.
+        pk = plant_kernels
+        self._work = np.zeros((pk.W_ROWS, n))
+        (self._q, self._qd, self._hold, self._tau_f, self._tau_net, self._qd_next,
+         self._m_diag_arr, self._q_counted, self._v_filtered, self._ripple_arg,
+         self._ripple_sin) = self._work
         self._qdd = np.zeros(n)
-        self._qd_next = np.zeros(n)
-        self._m_diag_arr = np.zeros(n)
         self._zero_n = np.zeros(n)
-        self._ripple_sin = np.zeros(n)
         self._keep = 1.0 - self._vel_alpha
         self._upper = lim  # (private references: the types the kernels were bound for)
         self._ripple_amp = ripple
+        # the fused step's constants (`plant_kernels.C_*`, `S_*`, `F_*`); its squared norm
+        # bounds lie a little inside the exact ones (a state near a bound gets the exact
+        # check, see `plant_kernels.advance_finish`); the ripple phase is set by `reset`
+        consts = self._consts = np.zeros((pk.C_ROWS, n))
+        consts[pk.C_LOWER], consts[pk.C_UPPER], consts[pk.C_AMP] = -lim, lim, ripple
+        if self._stick_slip:
+            consts[pk.C_COEF:pk.C_COEF + 6] = self._ss_coef
+        consts[pk.C_INVRES], consts[pk.C_RES] = self._inv_resolution, self.encoder_resolution
+        consts[pk.C_RGAIN] = self._ripple_gain
+        self._scalars = np.array([h, self._ss_inv_vs if self._stick_slip else 0.0,
+                                  (vmax * (1.0 - 1e-9)) ** 2, (qmax * (1.0 - 1e-9)) ** 2,
+                                  self._keep, self._vel_gain])
+        self._flags = np.array([self._actuator_noise, self._ripple, self._sensing,
+                                self._quantise, self._drive_velocity], dtype=bool)
+        # `_step_fused` covers the configurations without random sensor or effort noise
+        # (each drawn after the step's sensing); the others run `_step_compiled`
+        self._fusable = not self._noisy and not self._effort_noise
         if self._compiled:
             self._bind_kernels()
         self.reset(np.zeros(n))
@@ -395,6 +417,22 @@ class PumaSimulator:
         self._k_sense = plant_kernels.fast_entry(
             plant_kernels.sense, z(), z(), True, z(), z(), True, z(), z(), float(self._keep),
             float(self._vel_gain), z(), z())
+        pk = plant_kernels
+        block, w, c = np.zeros((4, n)), np.zeros((pk.W_ROWS, n)), np.zeros((pk.C_ROWS, n))
+        f, sc = np.zeros(5, dtype=bool), np.zeros(6)
+        self._p_actuate = pk.fast_entry(pk.packed_actuate, z(), np.zeros((0, n)), 0, block, b(),
+                                        w, c, f, sc)
+        self._p_advance = pk.fast_entry(pk.packed_advance, z(), b(), True, block, w, c, sc)
+        self._p_finish = pk.fast_entry(pk.packed_finish, z(), b(), True, block, z(), z(), w,
+                                       c, f, sc)
+        # what `_step_fused` reads every step and never changes after construction, in one
+        # tuple (one unpack instead of ~20 attribute loads)
+        self._fused_context = (
+            n, self.model, self.data, pin.aba, self._q, self._qd, self._tau_net, self._work,
+            self._consts, self._flags, self._scalars, self._p_actuate, self._p_advance,
+            self._p_finish, range(self.substeps - 1), self._sensing, self._actuator_noise,
+            self._ripple, self._ripple_arg, self._ripple_sin, self._ripple_gain, self._zero_n,
+            self.effort_source == 'commanded', np.empty, np.sin)
 
     # ------------------------------------------------------------------ state
     def _checked(self, name: str, x: object) -> np.ndarray:
@@ -413,8 +451,8 @@ class PumaSimulator:
         if np.linalg.norm(qd) >= self.max_velocity or np.linalg.norm(q) >= self.max_position:
             raise ValueError(f'q0/qd0 must have norms below max_position={self.max_position} '
                              f'rad / max_velocity={self.max_velocity} rad/s')
-        self._q = q
-        self._qd = qd
+        self._q[:] = q  # (in place: rows of the work array)
+        self._qd[:] = qd
         self._step = 0
         self._diverged: str | None = None
         self._rng = np.random.default_rng(self.seed)
@@ -428,14 +466,16 @@ class PumaSimulator:
         self._eff_i = 0
         phases = np.random.default_rng([self.seed, 3]).uniform(0.0, 2.0 * math.pi, self.n)
         self._ripple_phase = phases
+        self._consts[plant_kernels.C_RPHASE] = phases
+        self._ripple_ready = False  # `_ripple_arg` not yet that of the current state
         # stick-slip state: joints at rest start stuck, held by zero friction
         self._stuck = qd == 0.0
-        self._hold = np.zeros(self.n)
+        self._hold[:] = 0.0
         self._m_diag: list[float] | None = None
         self._m_diag_step = 0
         # drive velocity estimator state: last counted position, filter output
-        self._q_counted = self._count(q)
-        self._v_filtered = qd.copy()
+        self._q_counted[:] = self._count(q)
+        self._v_filtered[:] = qd
         qm, qdm = self._measure(q, qd, first=True)
         zero = np.zeros(self.n)
         self._state = SimState(0.0, 0, q.copy(), qd.copy(), qm, qdm, zero, zero, q.copy(),
@@ -482,7 +522,7 @@ class PumaSimulator:
                 v = vf.copy()
             else:
                 v = qd.copy()
-            self._q_counted = qc
+            self._q_counted[:] = qc
             q, qd = qc, v
         if not self._noisy:
             return q.copy(), qd.copy()
@@ -541,7 +581,7 @@ class PumaSimulator:
         if not math.isfinite(sum(cmd.tolist())) and not np.all(np.isfinite(cmd)):
             raise ValueError(f'tau must be finite, got {cmd.tolist()}')
         if self._compiled:
-            return self._step_compiled(cmd)
+            return self._step_fused(cmd) if self._fusable else self._step_compiled(cmd)
         return self._step_numpy(cmd)
 
     def step_valid(self, tau: np.ndarray) -> SimState:
@@ -555,7 +595,7 @@ class PumaSimulator:
             raise SimulationDivergedError(f'simulation already diverged: {self._diverged}; '
                                           'call reset()')
         if self._compiled:
-            return self._step_compiled(tau)
+            return self._step_fused(tau) if self._fusable else self._step_compiled(tau)
         return self._step_numpy(tau)
 
     def _step_numpy(self, cmd: np.ndarray) -> SimState:
@@ -713,6 +753,99 @@ class PumaSimulator:
             tau_applied if source == 'applied' else self._effort(tau_command, tau_applied))
         self._state = st = _make_state(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
                                        tau_applied, q_start, qd_start, tau_command, effort)
+        return st
+
+    def _step_fused(self, cmd: np.ndarray) -> SimState:
+        """
+        `_step_compiled` without random sensor / effort noise, in fewer calls (``cmd`` checked).
+
+        The step's four read-only output vectors (τ_command, τ_applied, q, q̇) are the rows
+        of one fresh (4, n) block, written by the kernels and made read-only at once (each
+        row a read-only view owned by this step's state, never reused); the sensed q, q̇
+        (writeable, as on the other paths) fresh (n,) arrays; the last
+        substep's kernel also checks the bounds (exactly, in Python, near them), copies the
+        state, senses it and computes the next step's ripple argument; the kernels take the
+        simulator's vectors packed (`plant_kernels.packed_*`).  The same IEEE operations in
+        the same order as `_step_compiled` and the numpy path (test_loop_fast_paths.py,
+        test_speed6_plant.py).
+        """
+        (n, model, data, aba, q, qd, tau_net, w, c, f, sc, p_actuate, p_advance, p_finish,
+         more_substeps, sensing, use_noise, use_ripple, arg, rsin, rgain, zero, commanded,
+         empty, sin) = self._fused_context
+        state = self._state
+        q_start, qd_start = state.q, state.qd
+        out = empty((4, n))
+        if sensing:
+            qm, qdm = empty(n), empty(n)
+        else:
+            qm = qdm = zero  # (not written: sensing off)
+        i = self._block_i
+        if use_noise:
+            if i >= self._act_block.shape[0]:
+                self._act_block = self._act_rng.standard_normal((self._block, n))
+                self._act_block *= self.torque_noise
+                i = 0
+            self._block_i = i + 1
+        if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
+            if not self._ripple_ready:
+                np.multiply(rgain, q_start, out=arg)
+                arg += self._ripple_phase
+            sin(arg, rsin)
+            self._ripple_ready = False
+        stuck = self._stuck
+        if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
+            cmd = cmd.copy()
+        p_actuate(cmd, self._act_block, i, out, stuck, w, c, f, sc)
+        # diag M(q) still cached from an earlier step: the value an event would fetch
+        have_m = self._m_diag is not None and self._step - self._m_diag_step < 10
+        qdd_true = qdd = aba(model, data, q, qd, tau_net)
+        for _ in more_substeps:
+            if p_advance(qdd, stuck, have_m, out, w, c, sc) < 0:
+                self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
+                have_m = True
+                p_advance(qdd, stuck, True, out, w, c, sc)
+            qdd = aba(model, data, q, qd, tau_net)
+        rc = p_finish(qdd, stuck, have_m, out, qm, qdm, w, c, f, sc)
+        if rc == -1:
+            self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
+            rc = p_finish(qdd, stuck, True, out, qm, qdm, w, c, f, sc)
+        self._step += 1
+        t = self._step * self.dt
+        if rc == -2:  # near or beyond a bound: the exact check, then the rest of the step
+            if not (math.hypot(*qd.tolist()) < self.max_velocity
+                    and math.hypot(*q.tolist()) < self.max_position):
+                self._diverge(t, q, qd, out[1])
+            out[2] = q
+            out[3] = qd
+            if sensing:
+                self._k_sense(out[2], out[3], self._quantise, self._inv_resolution,
+                              self.encoder_resolution, self._drive_velocity, self._q_counted,
+                              self._v_filtered, self._keep, self._vel_gain, qm, qdm)
+        else:
+            self._ripple_ready = use_ripple
+        out.setflags(write=False)
+        qdd_true.setflags(write=False)
+        tau_command, tau_applied, q_new, qd_new = out  # read-only row views
+        if not (use_noise or use_ripple):
+            tau_applied = tau_command  # as the numpy path: one array (the same values)
+        if not sensing:
+            qm, qdm = q_new, qd_new
+        effort = tau_command if commanded else tau_applied
+        st = _new_object(SimState)
+        s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = _STATE_SETTERS
+        s0(st, t)
+        s1(st, self._step)
+        s2(st, q_new)
+        s3(st, qd_new)
+        s4(st, qm)
+        s5(st, qdm)
+        s6(st, qdd_true)
+        s7(st, tau_applied)
+        s8(st, q_start)
+        s9(st, qd_start)
+        s10(st, tau_command)
+        s11(st, effort)
+        self._state = st
         return st
 
     def _mass_diagonal(self, q: np.ndarray) -> list[float]:
