@@ -106,6 +106,17 @@ class TrainingSample:
     tau: np.ndarray
 
 
+_NEW_SAMPLE = object.__new__
+
+
+def _sample(stamp_ns: int, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+            tau: np.ndarray) -> TrainingSample:
+    """``TrainingSample(stamp_ns, q, qd, qdd, tau)`` without the frozen ``__init__`` (hot path)."""
+    sample = _NEW_SAMPLE(TrainingSample)
+    sample.__dict__.update(stamp_ns=stamp_ns, q=q, qd=qd, qdd=qdd, tau=tau)
+    return sample
+
+
 class _StateRing:
     """
     Ring buffer of the newest joint states (stamps, q, q̇, effort), shared by the estimators.
@@ -200,17 +211,40 @@ class _StateRing:
             if not (np.isfinite(q).all() and np.isfinite(qd).all()
                     and np.isfinite(effort).all()):
                 raise ValueError('q, qd and effort must be finite')
+        self._push_checked(stamps, q, qd, effort)
+
+    def _push_checked(self, stamps: list[int], q: np.ndarray, qd: np.ndarray,
+                      effort: np.ndarray) -> None:
+        """
+        :meth:`push_many` of states whose shapes, values and order the caller has checked.
+
+        ``stamps`` (k,) int ns (a list), strictly increasing; q, qd, effort (k, n) finite
+        float64 (rad, rad/s, N·m).  Only the first stamp is checked here, against the buffered
+        ones (ValueError, nothing changed): the one fact the caller cannot see.
+        """
+        k = len(stamps)
+        if not k:
+            return
+        if self._count and stamps[0] <= self._last_stamp:
+            raise ValueError('stamps_ns must increase strictly (also after the buffered ones)')
         size = self._ring_size
         if k > size:  # only the newest states fit
             stamps, q, qd, effort = stamps[-size:], q[-size:], qd[-size:], effort[-size:]
             k = size
         i = self._head
-        first = min(k, size - i)  # states written before the ring wraps
-        for dst, src in ((self._q, q), (self._qd, qd), (self._effort, effort)):
-            dst[i:i + first] = src[:first]
-            dst[:k - first] = src[first:]
-        self._stamps[i:i + first] = stamps[:first]
-        self._stamps[:k - first] = stamps[first:]
+        first = size - i  # states written before the ring wraps
+        if k <= first:  # the common case: one slice per array
+            j = i + k
+            self._q[i:j] = q
+            self._qd[i:j] = qd
+            self._effort[i:j] = effort
+            self._stamps[i:j] = stamps
+        else:
+            for dst, src in ((self._q, q), (self._qd, qd), (self._effort, effort)):
+                dst[i:] = src[:first]
+                dst[:k - first] = src[first:]
+            self._stamps[i:] = stamps[:first]
+            self._stamps[:k - first] = stamps[first:]
         self._last_stamp = int(stamps[-1])
         self._head = (i + k) % size
         self._count = min(self._count + k, size)
@@ -371,22 +405,33 @@ class SampleEstimator(_StateRing):
         # (relative stamps as bytes, centre offset ns, half span s, P, c, w) of the last fit
         self._fit_cache: tuple | None = None
 
-    def _window_indices(self) -> np.ndarray:
-        """Ring indices of the messages of the newest window, oldest first."""
-        # The buffered states, oldest first, are the ring slice [start, capacity) (when wrapped)
-        # followed by [0, head); the window is a suffix of them (stamps increase), so only the
-        # slice holding its first state is searched: the same indices as a search of all.
-        c, head, cap = self._count, self._head, self.capacity
+    def _window_span(self) -> tuple[int, int] | None:
+        """
+        Ring slice [a, b) holding the messages of the newest window, or None if it wraps.
+
+        The buffered states, oldest first, are the ring slice [start, capacity) (when wrapped)
+        followed by [0, head); the window is a suffix of them (stamps increase), so only the
+        slice holding its first state is searched: the same states as a search of all.
+        """
+        c, head = self._count, self._head
         stamps = self._stamps
         lo = self._last_stamp - self._window_ns
         start = head - c
         if start >= 0:  # not wrapped: one slice
-            first = int(np.searchsorted(stamps[start:head], lo, side='left'))
-            return np.arange(start + first, head)
+            return start + int(np.searchsorted(stamps[start:head], lo, side='left')), head
         if head and stamps[0] < lo:  # the window starts in the newer slice
-            return np.arange(int(np.searchsorted(stamps[:head], lo, side='left')), head)
-        start += cap
-        first = start + int(np.searchsorted(stamps[start:cap], lo, side='left'))
+            return int(np.searchsorted(stamps[:head], lo, side='left')), head
+        return None
+
+    def _window_indices(self) -> np.ndarray:
+        """Ring indices of the messages of the newest window, oldest first."""
+        span = self._window_span()
+        if span is not None:
+            return np.arange(*span)
+        c, head, cap = self._count, self._head, self.capacity
+        lo = self._last_stamp - self._window_ns
+        start = head - c + cap
+        first = start + int(np.searchsorted(self._stamps[start:cap], lo, side='left'))
         return np.concatenate((np.arange(first, cap), np.arange(0, head)))
 
     def estimate(self) -> TrainingSample | None:
@@ -398,11 +443,22 @@ class SampleEstimator(_StateRing):
         """
         if self._count == 0:
             return None
-        idx = self._window_indices()
-        if idx.size < self.min_messages:
-            self.skipped['too_few_messages'] += 1
-            return None
-        stamps = self._stamps[idx]
+        span = self._window_span()
+        if span is not None:  # the window is one ring slice (all but ~W/capacity of the ticks)
+            a, b = span
+            if b - a < self.min_messages:
+                self.skipped['too_few_messages'] += 1
+                return None
+            # views: the same values as the gathers below, in the same C-contiguous layout
+            stamps, Q, V, E = self._stamps[a:b], self._q[a:b], self._qd[a:b], \
+                self._effort[a + 1:b]
+        else:
+            idx = self._window_indices()
+            if idx.size < self.min_messages:
+                self.skipped['too_few_messages'] += 1
+                return None
+            stamps, Q, V, E = self._stamps[idx], self._q[idx], self._qd[idx], \
+                self._effort[idx[1:]]
         start_ns = int(stamps[0])
         rel = stamps - start_ns
         key = rel.tobytes()
@@ -411,14 +467,11 @@ class SampleEstimator(_StateRing):
             # the same relative stamps as the last fit (a steady rate): the same checks pass and
             # the same functionals result, so they are reused (bit for bit what they would be)
             _key, offset, half, P, c, w = fit
-            Q = self._q[idx]
             beta = P @ Q
-            qdd = c @ Q if self.source == 'position' else c @ self._qd[idx]
-            tau = w @ self._effort[idx[1:]]
+            qdd = c @ Q if self.source == 'position' else c @ V
             self.last_coefficients = c
             self.last_weights = w
-            return TrainingSample(stamp_ns=start_ns + offset, q=beta[0], qd=beta[1] / half,
-                                  qdd=qdd, tau=tau)
+            return _sample(start_ns + offset, beta[0], beta[1] / half, qdd, w @ E)
         if 2 * (stamps[-1] - stamps[0]) < self._window_ns:
             self.skipped['too_short'] += 1
             return None
@@ -432,7 +485,6 @@ class SampleEstimator(_StateRing):
         # rows of P: the least-squares coefficient functionals, (VᵀV)⁻¹Vᵀ (s in [−1, 1] keeps
         # VᵀV well conditioned)
         P = np.linalg.solve(vander.T @ vander, vander.T)
-        Q = self._q[idx]
         beta = P @ Q
         q = beta[0]
         qd = beta[1] / half
@@ -446,12 +498,11 @@ class SampleEstimator(_StateRing):
             w = dt * (s1 - mid * s0)
         else:
             c = P[1] / half
-            qdd = c @ self._qd[idx]
+            qdd = c @ V
             w = dt * np.cumsum(c[::-1])[::-1][1:]
         for arr in (P, c, w):
             arr.flags.writeable = False  # shared with the next samples of the same stamps
         self._fit_cache = (key, centre_ns - start_ns, half, P, c, w)
         self.last_coefficients = c
         self.last_weights = w
-        tau = w @ self._effort[idx[1:]]
-        return TrainingSample(stamp_ns=centre_ns, q=q, qd=qd, qdd=qdd, tau=tau)
+        return _sample(centre_ns, q, qd, qdd, w @ E)

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 from collections import Counter
 import logging
+from math import inf, isfinite
 import time
 from typing import Any
 
@@ -73,6 +74,10 @@ TIMING_WINDOW = 1000
 #: /joint_states messages queued at most before they are decoded without waiting for a tick
 #: (bounded memory when nothing ticks; decoding early gives the same estimator contents)
 JS_QUEUE_LIMIT = 256
+
+_NS = 1_000_000_000
+_F64 = np.dtype(np.float64)
+_add_reduce = np.add.reduce
 
 
 class LearnerComponent:
@@ -214,34 +219,39 @@ class LearnerComponent:
         order, n float64 values each of position, velocity and effort, finite, stamps increasing
         strictly from the last one.  Anything else goes through the per-message path.
         """
-        names, n, typename = self._names_list, self.n_joints, rm.JOINT_STATE
-        k = len(msgs)
+        names, typename = self._names_list, rm.JOINT_STATE
         stamps: list[int] = []
         pos, vel, eff = [], [], []
+        prev = self._last_js_stamp
+        if prev is None:
+            prev = -inf
         try:
             for m in msgs:
                 if m.__msgtype__ != typename or m.name != names:
                     return False
                 st = m.header.stamp
                 nsec = st.nanosec
-                if not 0 <= nsec < 1_000_000_000:
+                if not 0 <= nsec < _NS:
                     return False
-                stamps.append(st.sec * 1_000_000_000 + nsec)
+                stamp = st.sec * _NS + nsec
+                if stamp <= prev:
+                    return False
+                prev = stamp
+                stamps.append(stamp)
                 pos.append(m.position)
                 vel.append(m.velocity)
                 eff.append(m.effort)
-            last = self._last_js_stamp
-            if (last is not None and stamps[0] <= last) or any(
-                    a >= b for a, b in zip(stamps, stamps[1:], strict=False)):
+            # One array of all 3k vectors.  Only a float64 (3k, n) block is taken: that holds
+            # exactly when every message's field converts to n float64 values, as the
+            # per-message parser requires (and the values are the same); the rest takes that
+            # path.
+            k = len(stamps)
+            block = np.array(pos + vel + eff)
+            if block.dtype != _F64 or block.shape != (3 * k, self.n_joints):
                 return False
-            # One array per field.  Only float64 (k, n) blocks are taken: that holds exactly
-            # when every message's field converts to n float64 values, as the per-message
-            # parser requires (and the values are the same); the rest takes that path.
-            blocks = [np.array(x) for x in (pos, vel, eff)]
-            for b in blocks:
-                if b.dtype != np.float64 or b.shape != (k, n):
-                    return False
-            self._estimator.push_many(np.array(stamps, dtype=np.int64), *blocks)
+            if not isfinite(_add_reduce(block, None)) and not np.isfinite(block).all():
+                return False  # (a finite sum proves every entry finite; else the exact test)
+            self._estimator._push_checked(stamps, block[:k], block[k:2 * k], block[2 * k:])
         except (AttributeError, TypeError, ValueError):
             return False
         self._last_js_stamp = stamps[-1]
