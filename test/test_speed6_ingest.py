@@ -1,0 +1,224 @@
+# Copyright 2026 Inverse dynamics learner maintainers
+#
+# Redistribution and use in source and binary forms, with or without
+# modification, are permitted provided that the following conditions are met:
+#
+#    * Redistributions of source code must retain the above copyright
+#      notice, this list of conditions and the following disclaimer.
+#
+#    * Redistributions in binary form must reproduce the above copyright
+#      notice, this list of conditions and the following disclaimer in the
+#      documentation and/or other materials provided with the distribution.
+#
+#    * Neither the name of the Inverse dynamics learner maintainers nor the names of its
+#      contributors may be used to endorse or promote products derived from
+#      this software without specific prior written permission.
+#
+# THIS SOFTWARE IS PROVIDED BY THE COPYRIGHT HOLDERS AND CONTRIBUTORS "AS IS"
+# AND ANY EXPRESS OR IMPLIED WARRANTIES, INCLUDING, BUT NOT LIMITED TO, THE
+# IMPLIED WARRANTIES OF MERCHANTABILITY AND FITNESS FOR A PARTICULAR PURPOSE
+# ARE DISCLAIMED. IN NO EVENT SHALL THE COPYRIGHT HOLDER OR CONTRIBUTORS BE
+# LIABLE FOR ANY DIRECT, INDIRECT, INCIDENTAL, SPECIAL, EXEMPLARY, OR
+# CONSEQUENTIAL DAMAGES (INCLUDING, BUT NOT LIMITED TO, PROCUREMENT OF
+# SUBSTITUTE GOODS OR SERVICES; LOSS OF USE, DATA, OR PROFITS; OR BUSINESS
+# INTERRUPTION) HOWEVER CAUSED AND ON ANY THEORY OF LIABILITY, WHETHER IN
+# CONTRACT, STRICT LIABILITY, OR TORT (INCLUDING NEGLIGENCE OR OTHERWISE)
+# ARISING IN ANY WAY OUT OF THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE
+# POSSIBILITY OF SUCH DAMAGE.
+
+"""
+The learner component's 1 kHz input path (sixth pass) against its reference paths.
+
+The batched joint-state decode, the estimator's checked push and its window read as ring views
+must give exactly what the one-message-at-a-time path and the index gathers give: the same
+bytes, the same counters, the same errors.
+"""
+
+import dataclasses
+
+from inverse_dynamics_learner import ros_messages as rm
+from inverse_dynamics_learner.acceleration import _sample, SampleEstimator, TrainingSample
+from inverse_dynamics_learner.learner_component import JOINT_STATES, LearnerComponent
+import numpy as np
+import pytest
+from stubs import RecordingLearner
+
+NAMES = [f'joint_{i + 1}' for i in range(3)]
+
+
+def _component(capacity_messages=None):
+    comp = LearnerComponent(RecordingLearner(3), NAMES, update_rate_hz=100.0,
+                            sample_window=0.012, sample_min_messages=8, report_timing=False)
+    if capacity_messages is not None:  # a small ring, so that the runs wrap around it often
+        comp._estimator = SampleEstimator(3, window=0.012, min_messages=8,
+                                          capacity=capacity_messages)
+    return comp
+
+
+def _ring(est):
+    """Return the buffered states, oldest first (bytes), their count and the last stamp."""
+    idx = (est._head - est._count + np.arange(est._count)) % est._ring_size
+    return tuple(getattr(est, a)[idx].tobytes() for a in ('_stamps', '_q', '_qd', '_effort')) \
+        + (est._count, int(est._last_stamp))
+
+
+def _odd_but_valid(rng, msg):
+    """Give one field of ``msg`` another form of n float values (the parser converts it)."""
+    field = ('position', 'velocity', 'effort')[int(rng.integers(3))]
+    values = getattr(msg, field)
+    kind = int(rng.integers(5))
+    if kind == 0:
+        setattr(msg, field, values.astype(np.float32))
+    elif kind == 1:
+        setattr(msg, field, values.tolist())                  # a Python list
+    elif kind == 2:
+        setattr(msg, field, np.repeat(values, 2)[::2])        # a strided view
+    elif kind == 3:
+        setattr(msg, field, np.round(values * 10).astype(np.int64))
+    else:
+        setattr(msg, field, [int(v) for v in np.round(values * 10)])
+
+
+def _odd_and_invalid(rng, msg):
+    """Give ``msg`` a field the parser rejects (or a stamp of another type)."""
+    field = ('position', 'velocity', 'effort')[int(rng.integers(3))]
+    values = getattr(msg, field)
+    kind = int(rng.integers(6))
+    if kind == 0:
+        setattr(msg, field, values[:, None])                  # (n, 1)
+    elif kind == 1:
+        setattr(msg, field, np.array([str(v) for v in values]))
+    elif kind == 2:
+        setattr(msg, field, None)
+    elif kind == 3:
+        bad = values.copy()
+        bad[1] = -np.inf
+        setattr(msg, field, bad)
+    elif kind == 4:
+        setattr(msg, field, np.concatenate([values, values]))
+    else:
+        setattr(msg, field, np.zeros(0))
+
+
+@pytest.mark.parametrize('capacity', [None, 37])
+@pytest.mark.parametrize('seed', [0, 1])
+def test_batched_decode_equals_the_per_message_path_for_odd_fields(seed, capacity):
+    rng = np.random.default_rng(seed)
+    fast, ref = _component(capacity), _component(capacity)
+    t = 0
+    for tick in range(1, 60):
+        msgs = []
+        while t < tick * 10_000_000:
+            t += 1_000_000 + int(rng.integers(0, 300_000))
+            msgs.append(rm.joint_state(t, NAMES, *rng.normal(size=(3, 3))))
+        roll = rng.random()
+        if roll < 0.2:
+            _odd_but_valid(rng, msgs[int(rng.integers(len(msgs)))])
+        elif roll < 0.35:
+            _odd_and_invalid(rng, msgs[int(rng.integers(len(msgs)))])
+        elif roll < 0.4:  # a repeated stamp inside the batch
+            i = int(rng.integers(1, len(msgs)))
+            msgs[i].header.stamp = msgs[i - 1].header.stamp
+        for m in msgs:
+            fast.receive(JOINT_STATES, m)
+            ref.on_joint_state(m)
+        fast.update(tick * 10_000_000)
+        ref.update(tick * 10_000_000)
+        assert _ring(fast._estimator) == _ring(ref._estimator)
+        assert fast._last_js_stamp == ref._last_js_stamp
+    assert fast.rejected == ref.rejected and sum(ref.rejected.values()) >= 3
+    a, b = np.array(fast.learner.samples), np.array(ref.learner.samples)
+    assert a.shape == b.shape and len(a) > 30 and a.tobytes() == b.tobytes()
+
+
+def test_a_whole_batch_of_odd_valid_fields_is_taken_with_the_parsed_values():
+    rng = np.random.default_rng(7)
+    fast, ref = _component(), _component()
+    msgs = [rm.joint_state(1_000_000 * (i + 1), NAMES, *rng.normal(size=(3, 3)))
+            for i in range(12)]
+    for m in msgs:
+        m.position = m.position.astype(np.float32)   # every message: float32 positions
+        m.effort = m.effort.tolist()                 # and a list of efforts
+        ref.on_joint_state(m)
+    assert fast._push_batch([]) is False
+    assert fast._push_batch(msgs) is True  # taken in one piece, with the parser's values
+    assert _ring(fast.estimator) == _ring(ref.estimator)
+    assert not fast.rejected and not ref.rejected
+
+
+def _states(rng, count, start_ns=0):
+    stamps = start_ns + 1_000_000 * np.arange(1, count + 1) + rng.integers(0, 400_000, count)
+    return [(int(s), rng.normal(size=3), rng.normal(size=3), rng.normal(size=3))
+            for s in stamps]
+
+
+@pytest.mark.parametrize('capacity', [16, 50, 1024])
+def test_checked_push_equals_push_one_by_one_across_the_wrap_and_beyond_the_capacity(capacity):
+    rng = np.random.default_rng(capacity)
+    one = SampleEstimator(3, window=0.012, min_messages=8, capacity=capacity)
+    many = SampleEstimator(3, window=0.012, min_messages=8, capacity=capacity)
+    states = _states(rng, 3 * capacity + 5)
+    k = 0
+    while k < len(states):
+        size = int(rng.choice([1, 7, capacity - 1, capacity + 3]))
+        batch = states[k:k + size]
+        k += size
+        for s in batch:
+            one.push(*s)
+        q, qd, e = (np.stack([s[i] for s in batch]) for i in (1, 2, 3))
+        many._push_checked([s[0] for s in batch], q, qd, e)
+        assert _ring(one) == _ring(many)
+    last = int(many._last_stamp)
+    before = _ring(many)
+    with pytest.raises(ValueError, match='increase'):
+        many._push_checked([last, last + 5], q[:2], q[:2], q[:2])
+    assert _ring(many) == before
+
+
+class _GatherEstimator(SampleEstimator):
+    """The reference: the window's indices from a search of the whole ordered ring, gathered."""
+
+    def _window_span(self):
+        return None
+
+    def _window_indices(self):
+        c = self._count
+        idx = (self._head - c + np.arange(c)) % self.capacity
+        first = np.searchsorted(self._stamps[idx], self._last_stamp - self._window_ns)
+        return idx[first:]
+
+
+@pytest.mark.parametrize('source', ['position', 'velocity'])
+@pytest.mark.parametrize('capacity', [20, 64, 1024])
+def test_window_read_as_ring_views_is_bit_for_bit_the_gathered_window(source, capacity):
+    rng = np.random.default_rng(11)
+    kw = {'window': 0.012, 'min_messages': 8, 'capacity': capacity, 'source': source}
+    fast, ref = SampleEstimator(3, **kw), _GatherEstimator(3, **kw)
+    t = 0
+    for step in range(900):
+        # a steady rate (the reused fit), jitter (fresh fits), now and then a gap
+        t += 1_000_000 if (step // 50) % 2 == 0 else 1_000_000 + int(rng.integers(0, 300_000))
+        if step % 211 == 0:
+            t += 5_000_000
+        s = (t, rng.normal(size=3), rng.normal(size=3), rng.normal(size=3))
+        fast.push(*s)
+        ref.push(*s)
+        a, b = fast.estimate(), ref.estimate()
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert a.stamp_ns == b.stamp_ns
+            for x, y in zip((a.q, a.qd, a.qdd, a.tau), (b.q, b.qd, b.qdd, b.tau), strict=True):
+                assert x.tobytes() == y.tobytes()
+            assert fast.last_weights.tobytes() == ref.last_weights.tobytes()
+    assert fast.skipped == ref.skipped and set(ref.skipped) >= {'too_few_messages', 'gap'}
+
+
+def test_the_fast_sample_is_the_frozen_dataclass():
+    q, qd, qdd, tau = (np.arange(3.0) + k for k in range(4))
+    fast, ref = _sample(5, q, qd, qdd, tau), TrainingSample(5, q, qd, qdd, tau)
+    assert type(fast) is TrainingSample and fast == ref and hash(fast.stamp_ns) == 5
+    assert dataclasses.asdict(fast).keys() == dataclasses.asdict(ref).keys()
+    assert all(getattr(fast, f.name) is getattr(ref, f.name)
+               for f in dataclasses.fields(TrainingSample))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.q = qd
