@@ -35,6 +35,12 @@ from typing import Any
 
 import numpy as np
 
+_ND = np.ndarray
+_F64 = np.dtype(np.float64)
+_concatenate = np.concatenate
+_isfinite = np.isfinite
+_and_reduce = np.logical_and.reduce
+
 
 def joint_inputs(q: Any, qd: Any, qdd: Any, n_joints: int) -> tuple[np.ndarray, bool]:
     """
@@ -45,18 +51,19 @@ def joint_inputs(q: Any, qd: Any, qdd: Any, n_joints: int) -> tuple[np.ndarray, 
     argument for a non-numeric value, a wrong shape, NaN/Inf, or shapes that differ.
     """
     n = n_joints
-    if (type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray
-            and q.shape == qd.shape == qdd.shape == (n,)
-            and q.dtype == qd.dtype == qdd.dtype == np.float64):  # fast path: one state
-        X = np.concatenate((q, qd, qdd))
-        if np.isfinite(X).all():
-            return X[None, :], True
-    if (type(q) is np.ndarray and type(qd) is np.ndarray and type(qdd) is np.ndarray
-            and q.ndim == 2 and q.shape == qd.shape == qdd.shape and q.shape[1] == n
-            and q.dtype == qd.dtype == qdd.dtype == np.float64):  # fast path: a batch
-        X = np.concatenate((q, qd, qdd), axis=1)
-        if np.isfinite(X).all():
-            return X, False
+    if (type(q) is _ND and type(qd) is _ND and type(qdd) is _ND and q.dtype is _F64
+            and qd.dtype is _F64 and qdd.dtype is _F64):  # the fast paths: float64 arrays
+        shape = q.shape
+        if shape == qd.shape == qdd.shape:
+            if shape == (n,):  # one state
+                X = _concatenate((q, qd, qdd))
+                if _and_reduce(_isfinite(X), None):
+                    return X[None, :], True
+            elif len(shape) == 2 and shape[1] == n:  # a batch
+                X = _concatenate((q, qd, qdd), axis=1)
+                if _and_reduce(_isfinite(X), None):
+                    return X, False
+    # the general path (also every error)
     arrs = []
     for name, value in (('q', q), ('qd', qd), ('qdd', qdd)):
         try:

@@ -32,10 +32,14 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from math import isfinite
 
 import numpy as np
 
 from .inputs import joint_inputs
+
+_ND = np.ndarray
+_F64 = np.dtype(np.float64)
 
 
 class PriorOnlyLearner:
@@ -67,10 +71,21 @@ class PriorOnlyLearner:
 
     def observe(self, q, qd, qdd, tau) -> None:
         """Validate and count one sample; an adaptive prior learns it (the only model)."""
-        X, _ = joint_inputs(q, qd, qdd, self.n_joints)
+        n = self.n_joints
+        if (not self.adaptive_prior and type(q) is _ND and type(qd) is _ND
+                and type(qdd) is _ND and type(tau) is _ND and q.dtype is _F64
+                and qd.dtype is _F64 and qdd.dtype is _F64 and tau.dtype is _F64
+                and q.shape == qd.shape == qdd.shape == tau.shape == (n,)
+                and isfinite(sum(q.tolist()) + sum(qd.tolist()) + sum(qdd.tolist())
+                             + sum(tau.tolist()))):
+            # the checks below at once (a finite sum proves every entry finite; anything else,
+            # an overflowing sum too, takes the exact checks), with nothing else to do
+            self.samples_seen += 1
+            return
+        X, _ = joint_inputs(q, qd, qdd, n)
         t = np.asarray(tau, dtype=float)
-        if t.shape != (self.n_joints,) or not np.all(np.isfinite(t)):
-            raise ValueError(f'tau must be a finite array of shape ({self.n_joints},)')
+        if t.shape != (n,) or not np.all(np.isfinite(t)):
+            raise ValueError(f'tau must be a finite array of shape ({n},)')
         if self.adaptive_prior:
             self.prior.update(X[:1], t[None, :])
             self._unadopted += 1
@@ -85,8 +100,12 @@ class PriorOnlyLearner:
     def predict(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray]:
         """Prior torque (n,) or (N, n) N·m, and a zero std of the same shape."""
         X, single = joint_inputs(q, qd, qdd, self.n_joints)
-        tau = np.asarray(self.prior(X), dtype=float).reshape(X.shape[0], self.n_joints)
-        std = np.zeros_like(tau)
+        # X is checked (finite float64, C-contiguous): a prior's unchecked evaluation is its
+        # call without the second validation
+        evaluate = getattr(self.prior, 'evaluate_unchecked', None)
+        m = evaluate(X) if evaluate is not None else self.prior(X)
+        tau = np.asarray(m, dtype=float).reshape(X.shape[0], self.n_joints)
+        std = np.zeros(tau.shape)
         return (tau[0], std[0]) if single else (tau, std)
 
     def reset(self) -> None:

@@ -222,3 +222,92 @@ def test_the_fast_sample_is_the_frozen_dataclass():
                for f in dataclasses.fields(TrainingSample))
     with pytest.raises(dataclasses.FrozenInstanceError):
         fast.q = qd
+
+
+# --------------------------------------------------------------------------- learner inputs
+def _reference_joint_inputs(q, qd, qdd, n):
+    """Return X and single as the general path defines them: converted, then stacked."""
+    arrs = [np.asarray(v, dtype=np.float64) for v in (q, qd, qdd)]
+    single = arrs[0].ndim == 1
+    return (np.concatenate(arrs)[None, :] if single else np.hstack(arrs)), single
+
+
+@pytest.mark.parametrize('shape', [(3,), (7, 3), (1, 3)])
+def test_joint_inputs_fast_paths_equal_the_general_path(shape):
+    from inverse_dynamics_learner.inputs import joint_inputs
+
+    rng = np.random.default_rng(3)
+    q, qd, qdd = (rng.normal(size=shape) for _ in range(3))
+    for args in ((q, qd, qdd), (q.astype(np.float32), qd, qdd), (q.tolist(), qd, qdd),
+                 (np.asfortranarray(q), qd, qdd), (q, qd.astype('>f8'), qdd)):
+        X, single = joint_inputs(*args, 3)
+        X_ref, single_ref = _reference_joint_inputs(*args, 3)
+        assert single == single_ref and X.dtype == np.float64 and X.flags.c_contiguous
+        assert X.tobytes() == X_ref.tobytes()
+    for bad, match in (((np.full(shape, np.nan), qd, qdd), 'q must be finite'),
+                       ((q, np.full(shape, np.inf), qdd), 'qd must be finite'),
+                       ((q, qd, np.zeros(shape[:-1] + (4,))), 'qdd must have shape'),
+                       ((q, qd[..., :2], qdd), 'qd must have shape')):
+        with pytest.raises(ValueError, match=match):
+            joint_inputs(*bad, 3)
+    if len(shape) == 2:
+        with pytest.raises(ValueError, match='same shape'):
+            joint_inputs(q, np.vstack([qd, qd]), qdd, 3)
+
+
+class _CountingPrior:
+    """A plain callable prior (no evaluate_unchecked): X (N, 3n) -> (N, n), calls counted."""
+
+    def __init__(self, n):
+        self.n, self.calls = n, 0
+
+    def __call__(self, X):
+        self.calls += 1
+        return np.asarray(X)[:, :self.n] * 2.0 + np.asarray(X)[:, 2 * self.n:]
+
+
+def _priors():
+    from inverse_dynamics_learner.priors import RigidBodyPrior, ZeroPrior
+    from sim_node.puma560 import build_model, default_puma560
+
+    model = build_model(default_puma560())
+    return [ZeroPrior(6), RigidBodyPrior(model, friction='urdf'),
+            RigidBodyPrior(model, mode='gravity', compiled=False), _CountingPrior(6)]
+
+
+@pytest.mark.parametrize('which', range(4))
+def test_prior_only_predict_without_the_second_check_is_the_prior(which):
+    from inverse_dynamics_learner.prior_only import PriorOnlyLearner
+
+    prior = _priors()[which]
+    learner = PriorOnlyLearner(6, prior)
+    rng = np.random.default_rng(which)
+    q, qd, qdd = (rng.normal(size=(10, 6)) for _ in range(3))
+    tau, std = learner.predict(q, qd, qdd)
+    ref = np.asarray(prior(np.hstack([q, qd, qdd])), dtype=float)
+    assert tau.tobytes() == ref.tobytes() and tau.shape == (10, 6)
+    assert std.shape == (10, 6) and not std.any()
+    one, one_std = learner.predict(q[3], qd[3], qdd[3])
+    assert one.tobytes() == ref[3].tobytes() and one_std.shape == (6,)
+    with pytest.raises(ValueError, match='qd must be finite'):
+        learner.predict(q, np.full((10, 6), np.nan), qdd)
+
+
+def test_prior_only_observe_fast_path_counts_and_the_general_path_raises():
+    from inverse_dynamics_learner.prior_only import PriorOnlyLearner
+    from inverse_dynamics_learner.priors import ZeroPrior
+
+    learner = PriorOnlyLearner(6, ZeroPrior(6))
+    ok = np.ones(6)
+    learner.observe(ok, ok, ok, ok)
+    learner.observe(ok.tolist(), ok, ok, ok.astype(np.float32))  # the general path
+    learner.observe(ok, ok, np.full(6, 1e308), np.full(6, 1e308))  # an overflowing sum: exact
+    assert learner.samples_seen == 3
+    for args, match in (((ok, ok, ok, np.r_[ok[:5], np.nan]), 'tau must be a finite'),
+                        ((ok, ok, ok, np.r_[np.inf, -np.inf, ok[:4]]), 'tau must be a finite'),
+                        ((ok, np.r_[np.nan, ok[:5]], ok, ok), 'qd must be finite'),
+                        ((ok, ok, ok, ok[:5]), 'tau must be a finite'),
+                        ((ok[:5], ok[:5], ok[:5], ok[:5]), 'q must have shape')):
+        with pytest.raises(ValueError, match=match):
+            learner.observe(*args)
+    assert learner.samples_seen == 3
