@@ -404,6 +404,7 @@ class SampleEstimator(_StateRing):
         self.last_coefficients = np.zeros(0)
         # (relative stamps as bytes, centre offset ns, half span s, P, c, w) of the last fit
         self._fit_cache: tuple | None = None
+        self._span_len = 0  # messages in the last window found by the search
 
     def _window_span(self) -> tuple[int, int] | None:
         """
@@ -417,11 +418,19 @@ class SampleEstimator(_StateRing):
         stamps = self._stamps
         lo = self._last_stamp - self._window_ns
         start = head - c
-        if start >= 0:  # not wrapped: one slice
-            return start + int(np.searchsorted(stamps[start:head], lo, side='left')), head
-        if head and stamps[0] < lo:  # the window starts in the newer slice
-            return int(np.searchsorted(stamps[:head], lo, side='left')), head
-        return None
+        if start < 0:  # wrapped
+            if not (head and stamps[0] < lo):
+                return None  # the window starts in the older slice [start, capacity)
+            start = 0  # the window starts in the newer slice [0, head)
+        # First a guess: as many messages as the last window (a steady rate), which the search
+        # would return exactly when the first one is in the window and the one before it not
+        # (stamps increase strictly); else the search.
+        a = head - self._span_len
+        if start <= a < head and stamps[a] >= lo and (a == start or stamps[a - 1] < lo):
+            return a, head
+        a = start + int(np.searchsorted(stamps[start:head], lo, side='left'))
+        self._span_len = head - a
+        return a, head
 
     def _window_indices(self) -> np.ndarray:
         """Ring indices of the messages of the newest window, oldest first."""
