@@ -525,7 +525,7 @@ class SogpLearner:
         n = self.n_joints
         eau = self._evaluate_and_update
         if eau is not None:  # adaptive prior: one regressor for both
-            row = getattr(eau.__self__, 'observe_row', None) if hasattr(eau, '__self__') else None
+            row = self._observe_row_of(eau)
             m = row(g.X, g.T) if row is not None else eau(g.X.copy(), g.T.copy())
         else:
             evaluate = getattr(self.prior, 'evaluate_unchecked', None)
@@ -552,6 +552,14 @@ class SogpLearner:
         if self.window and sample_id % self.window_stride == 0:
             self._window_store(g.z, g.r, sample_id, None)
         return True
+
+    def _observe_row_of(self, eau: Any) -> Any:
+        """Return the ``observe_row`` of the prior of ``evaluate_and_update`` eau, or None."""
+        cached = getattr(self, '_row_cache', None)  # (eau, its observe_row), looked up once
+        if cached is None or cached[0] is not eau:
+            row = getattr(eau.__self__, 'observe_row', None) if hasattr(eau, '__self__') else None
+            cached = self._row_cache = (eau, row)
+        return cached[1]
 
     def _observe_scaled(self, z: np.ndarray, r: np.ndarray,
                         learn: np.ndarray | None = None) -> None:
