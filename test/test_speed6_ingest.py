@@ -311,3 +311,37 @@ def test_prior_only_observe_fast_path_counts_and_the_general_path_raises():
         with pytest.raises(ValueError, match=match):
             learner.observe(*args)
     assert learner.samples_seen == 3
+
+
+# --------------------------------------------------------------------------- sogp observe
+@pytest.mark.skipif(not __import__('inverse_dynamics_learner.sogp_kernels',
+                                   fromlist=['AVAILABLE']).AVAILABLE, reason='needs numba')
+def test_observe_row_is_looked_up_for_the_prior_in_use_and_gives_the_general_path():
+    from inverse_dynamics_learner.adaptive_prior import AdaptiveRigidBodyPrior
+    from inverse_dynamics_learner.learner import SogpLearner
+    from inverse_dynamics_learner.priors import RigidBodyPrior
+    from sim_node.puma560 import build_model, default_puma560
+
+    model = build_model(default_puma560())
+
+    def learner():
+        prior = AdaptiveRigidBodyPrior.from_prior(RigidBodyPrior(model, 'full'))
+        return SogpLearner(6, prior, max_basis=8, replay_size=40, window=0)
+
+    fast, ref, other = learner(), learner(), learner()
+    rng = np.random.default_rng(5)
+    for k in range(30):
+        q, qd, qdd = rng.normal(size=(3, 6))
+        tau = rng.normal(size=6) * 5
+        if k == 10:  # another prior's method: its own observe_row, not the cached one
+            fast._evaluate_and_update = other.prior.evaluate_and_update
+        fast.observe(q, qd, qdd, tau)
+        ref._evaluate_and_update(np.concatenate([q, qd, qdd])[None, :].copy(), tau[None, :])
+        prior = other.prior if k == 10 else fast.prior
+        assert fast._observe_row_of(fast._evaluate_and_update).__self__ is prior
+        fast._evaluate_and_update = fast.prior.evaluate_and_update
+    # the prior's information after the rows folded through observe_row, and through the
+    # checked evaluate_and_update (sample 10 went to the other prior)
+    assert fast.prior.n_rows.sum() + other.prior.n_rows.sum() == ref.prior.n_rows.sum()
+    assert 0 < other.prior.n_rows.sum() <= 6
+    assert fast._observe_row_of(lambda X, T: X) is None  # a plain function: no observe_row
