@@ -109,6 +109,7 @@ __all__ = [
     'CONVENTION_TOPICS',
     'DEFAULT_CHUNK_SIZE',
     'QOS_PROFILES',
+    'ZSTD_LEVEL',
     'BagSummary',
     'McapRecorder',
     'QosProfile',
@@ -312,11 +313,19 @@ class _ChannelState:
         self.count = 0
 
 
+#: zstd level of the chunks: libmcap's ``CompressionLevel::Default`` for zstd in the version
+#: rosbag2 Jazzy vendors (mcap C++ v1.3.0, ``mcap_vendor``), i.e. what ``ros2 bag record -s
+#: mcap`` writes when its storage config asks for ``compression: Zstd`` (rosbag2's own default
+#: is no compression; its ``zstd_fast`` preset uses level -5).  zstd's own default level 3
+#: costs about twice the CPU time for 6 % smaller files of our topics.
+ZSTD_LEVEL = 1
+
+
 def _compressor(name: str) -> Any:
     if name == 'zstd':
         import zstandard
 
-        return zstandard.ZstdCompressor(level=3).compress  # zstd's default level
+        return zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress
     if name == 'lz4':
         import lz4.frame
 
