@@ -94,13 +94,13 @@ from rosbags.interfaces import Nodetype
 from rosbags.typesys import get_types_from_idl, get_types_from_msg, get_typestore, Stores
 
 from .ros_messages import (
+    cdr_serializer,
     CLOCK,
     DIAGNOSTIC_ARRAY,
     FLOAT64_MULTIARRAY,
     JOINT_STATE,
     JOINT_TRAJECTORY,
     msgdef,
-    serialize_cdr,
     type_hash,
     TYPESTORE,
 )
@@ -304,11 +304,12 @@ class _DirectSink:
 
 
 class _ChannelState:
-    __slots__ = ('count', 'id', 'last_ns', 'typename')
+    __slots__ = ('count', 'id', 'last_ns', 'serialize', 'typename')
 
     def __init__(self, channel_id: int, typename: str) -> None:
         self.id = channel_id
         self.typename = typename
+        self.serialize = cdr_serializer(typename)  # `serialize_cdr` bound to the type
         self.last_ns = -1
         self.count = 0
 
@@ -334,6 +335,7 @@ def _compressor(name: str) -> Any:
 
 
 _MESSAGE_HEAD = struct.Struct('<BQHIQQ')  # opcode, record length, channel, seq, log, publish
+_OP_MESSAGE = int(Opcode.MESSAGE)  # (a plain int: an enum member is looked up per use)
 
 
 def _record(record: Any) -> bytes:
@@ -601,7 +603,6 @@ class McapRecorder:
             raise
         self._start_ns: int | None = None
         self._end_ns = 0
-        self._serialize = serialize_cdr  # rosbags' bytes, fast paths for the 1 kHz types
 
     # ----------------------------------------------------------------------------------------
     @property
@@ -636,13 +637,13 @@ class McapRecorder:
         """
         ch = self._channels.get(topic)
         if (publish_time_ns is None and ch is not None and type(log_time_ns) is int
-                and 0 <= log_time_ns and ch.last_ns <= log_time_ns and not self._closed
+                and ch.last_ns <= log_time_ns and 0 <= log_time_ns and not self._closed
                 and getattr(msg, '__msgtype__', None) == ch.typename):
             # the common case in one piece (the checks below pass): serialise and append
             t = log_time_ns
-            data = self._serialize(msg, ch.typename)
+            data = ch.serialize(msg)
             ch.last_ns = t
-            ch.count += 1
+            seq = ch.count = ch.count + 1
             w = self._writer
             chunk = w._chunk
             if chunk and w._chunk_end_ns <= t:  # (`_ChunkedWriter.add_message` inlined)
@@ -654,7 +655,7 @@ class McapRecorder:
                 else:
                     index += (t, len(chunk))
                 w._chunk_end_ns = t
-                chunk += _MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), cid, ch.count, t, t)
+                chunk += _MESSAGE_HEAD.pack(_OP_MESSAGE, 22 + len(data), cid, seq, t, t)
                 chunk += data
                 if t > w._end_ns:
                     w._end_ns = t
@@ -663,7 +664,7 @@ class McapRecorder:
                 if len(chunk) >= w._chunk_size:
                     w.flush()
             else:
-                w.add_message(ch.id, t, data, t, ch.count)
+                w.add_message(ch.id, t, data, t, seq)
             if self._start_ns is None or t < self._start_ns:
                 self._start_ns = t
             if t > self._end_ns:
@@ -673,7 +674,7 @@ class McapRecorder:
         if getattr(msg, '__msgtype__', None) != ch.typename:
             got = getattr(msg, '__msgtype__', type(msg).__name__)
             raise ValueError(f'msg for {topic} must be a {ch.typename}, got {got}')
-        data = self._serialize(msg, ch.typename)
+        data = ch.serialize(msg)
         self._append(ch, t, data, publish_time_ns)
 
     def write_serialized(self, topic: str, data: bytes | memoryview, log_time_ns: int,

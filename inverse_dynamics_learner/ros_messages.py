@@ -50,7 +50,7 @@ Example::
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from functools import cache, lru_cache
 from math import isfinite as _isfinite
 from operator import attrgetter
@@ -75,6 +75,7 @@ __all__ = [
     'JointTrajectoryData',
     'ParsedTrajectory',
     'MessageError',
+    'cdr_serializer',
     'clock',
     'deserialize',
     'diagnostic_array',
@@ -876,19 +877,47 @@ def _cdr_seq_heads(pos: int, counts: tuple[int, ...]) -> tuple[bytes, ...]:
     return tuple(heads)
 
 
-def _cdr_joint_state(msg: Any) -> list[bytes]:
+# The encapsulation header ``_CDR_LE`` read as a little-endian uint32, so that it is packed
+# by the same ``struct`` call as the fields after it.
+_CDR_LE_U32 = 0x100
+_HEAD_STAMP = struct.Struct('<IiI')  # encapsulation header, then a builtin_interfaces/Time
+# The last JointState layout: (frame_id, names (a private list copy), the three counts, the
+# bytes between the stamp and the position values, those before the velocities, those before
+# the efforts).  One entry: a run has one joint order, and a miss only recomputes it.
+_JS_LAYOUT: list[tuple[Any, ...] | None] = [None]
+
+
+def _joint_state_layout(frame_id: str, names: Sequence[str],
+                        counts: tuple[int, int, int]) -> tuple[Any, ...]:
+    """Return (and cache) the constant parts of a JointState's CDR after its stamp."""
+    tail = _cdr_header_tail(frame_id, tuple(names))
+    hp, hv, he = _cdr_seq_heads(8 + len(tail), counts)
+    layout = (frame_id, list(names), counts, tail + hp, hv, he)
+    if type(frame_id) is str and type(names) is list:
+        _JS_LAYOUT[0] = layout
+    return layout
+
+
+def _cdr_joint_state(msg: Any) -> bytes:
     header = msg.header
-    stamp = header.stamp
-    tail = _cdr_header_tail(header.frame_id, tuple(msg.name))
     p, v, e = msg.position, msg.velocity, msg.effort
     ndarray, f64 = np.ndarray, _F64
-    for arr in (p, v, e):
-        if type(arr) is not ndarray or arr.dtype is not f64 or arr.ndim != 1:
-            raise _NotFastError
-    # (the prefixes of the three arrays depend only on where they start and their lengths)
-    hp, hv, he = _cdr_seq_heads(8 + len(tail), (p.shape[0], v.shape[0], e.shape[0]))
-    return [_CDR_LE, _TIME.pack(stamp.sec, stamp.nanosec), tail, hp, p.tobytes(), hv,
-            v.tobytes(), he, e.tobytes()]
+    if (type(p) is not ndarray or p.dtype is not f64 or p.ndim != 1
+            or type(v) is not ndarray or v.dtype is not f64 or v.ndim != 1
+            or type(e) is not ndarray or e.dtype is not f64 or e.ndim != 1):
+        raise _NotFastError  # (tobytes() is in index order, contiguous or not)
+    counts = (len(p), len(v), len(e))  # (1-D: the lengths are the shapes)
+    names = msg.name
+    frame_id = header.frame_id
+    layout = _JS_LAYOUT[0]
+    # (the prefixes depend only on frame_id, the names and the counts: reuse the last ones
+    # while they are equal; a list of str, a str and ints compare exactly)
+    if (layout is None or type(names) is not list or layout[2] != counts
+            or layout[1] != names or type(frame_id) is not str or layout[0] != frame_id):
+        layout = _joint_state_layout(frame_id, names, counts)
+    stamp = header.stamp
+    return b''.join((_HEAD_STAMP.pack(_CDR_LE_U32, stamp.sec, stamp.nanosec), layout[3],
+                     p.tobytes(), layout[4], v.tobytes(), layout[5], e.tobytes()))
 
 
 @lru_cache(maxsize=32)
@@ -987,18 +1016,28 @@ def _cdr_joint_trajectory(msg: Any) -> list[bytes]:
     return buf
 
 
-def _cdr_clock(msg: Any) -> list[bytes]:
+def _cdr_clock(msg: Any) -> bytes:
     c = msg.clock
-    return [_CDR_LE, _TIME.pack(c.sec, c.nanosec)]
+    return _HEAD_STAMP.pack(_CDR_LE_U32, c.sec, c.nanosec)
 
 
-def _cdr_float64_multiarray(msg: Any) -> list[bytes]:
+# encapsulation header, layout.dim (an empty sequence), layout.data_offset, the length of
+# data, and the padding that aligns its first float64 to 8 (at offset 16 of the data)
+_F64MA_HEAD = struct.Struct('<IIII4x')
+_F64MA_EMPTY = struct.Struct('<IIII')
+
+
+def _cdr_float64_multiarray(msg: Any) -> bytes:
     layout = msg.layout
     if layout.dim:
         raise _NotFastError
-    buf = [_CDR_LE, b'\x00\x00\x00\x00' + _U32.pack(layout.data_offset)]
-    _cdr_f64_seq(8, msg.data, buf)
-    return buf
+    data = msg.data
+    if type(data) is not np.ndarray or data.dtype is not _F64 or data.ndim != 1:
+        raise _NotFastError
+    count = data.shape[0]
+    if count:
+        return _F64MA_HEAD.pack(_CDR_LE_U32, 0, layout.data_offset, count) + data.tobytes()
+    return _F64MA_EMPTY.pack(_CDR_LE_U32, 0, layout.data_offset, 0)
 
 
 _FAST_CDR = {
@@ -1007,6 +1046,13 @@ _FAST_CDR = {
     CLOCK: _cdr_clock,
     FLOAT64_MULTIARRAY: _cdr_float64_multiarray,
 }
+
+
+# What a fast writer may raise on a message it cannot write (odd field types or values):
+# rosbags then serialises it or raises its own error.  (ValueError: comparing an odd field,
+# e.g. a names list holding arrays, with the cached layout.)
+_FALLBACK_ERRORS = (_NotFastError, struct.error, AttributeError, TypeError, ValueError,
+                    UnicodeEncodeError)
 
 
 def serialize_cdr(msg: Any, typename: str) -> bytes | memoryview:
@@ -1022,10 +1068,35 @@ def serialize_cdr(msg: Any, typename: str) -> bytes | memoryview:
     writer = _FAST_CDR.get(typename)
     if writer is not None:
         try:
-            return b''.join(writer(msg))
-        except (_NotFastError, struct.error, AttributeError, TypeError, UnicodeEncodeError):
+            data = writer(msg)  # bytes, or the parts of them
+            return data if type(data) is bytes else b''.join(data)
+        except _FALLBACK_ERRORS:
             pass  # let rosbags serialise it (or raise its own error)
     return TYPESTORE.serialize_cdr(msg, typename, little_endian=True)
+
+
+def cdr_serializer(typename: str) -> Callable[[Any], bytes | memoryview]:
+    """
+    Return ``lambda msg: serialize_cdr(msg, typename)`` with the writer looked up once.
+
+    The same bytes and errors as :func:`serialize_cdr` (the recorder binds one per topic);
+    ``typename`` must be a known type (else ValueError).
+    """
+    _known(typename)
+    writer = _FAST_CDR.get(typename)
+    general = TYPESTORE.serialize_cdr
+    if writer is None:
+        def serialize(msg: Any) -> bytes | memoryview:
+            return general(msg, typename, little_endian=True)
+        return serialize
+
+    def serialize_fast(msg: Any) -> bytes | memoryview:
+        try:
+            data = writer(msg)
+            return data if type(data) is bytes else b''.join(data)
+        except _FALLBACK_ERRORS:
+            return general(msg, typename, little_endian=True)
+    return serialize_fast
 
 
 def deserialize(data: bytes | bytearray | memoryview, typename: str) -> Any:
