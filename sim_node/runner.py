@@ -119,6 +119,7 @@ class Runner:
                 if topic in producers and producers[topic] != typename:
                     raise ValueError(f'topic {topic} produced with two types')
                 producers[topic] = typename
+        # (topic -> subscribers, for inspection: `step` uses the table built from it below)
         self.subscribers: dict[str, list[Component]] = defaultdict(list)
         for comp in components:
             for topic, typename in comp.inputs.items():
@@ -129,6 +130,16 @@ class Runner:
                     )
                 self.subscribers[topic].append(comp)
         self.components = list(components)
+        # what step() reads, resolved once: per component its period and the slot of its
+        # type's time accumulator; per topic the subscribers with their slots
+        names = list(dict.fromkeys(type(comp).__name__ for comp in self.components))
+        self._timer_names = names
+        self._seconds = [0.0] * len(names)
+        slot = {id(comp): names.index(type(comp).__name__) for comp in self.components}
+        self._schedule = tuple((comp, comp.period_ns, slot[id(comp)])
+                               for comp in self.components)
+        self._deliver = {topic: tuple((sub, slot[id(sub)]) for sub in subs)
+                         for topic, subs in self.subscribers.items()}
         self.step_ns = int(step_ns)
         self._recorder = recorder
         self.record_batch = record_batch
@@ -136,9 +147,13 @@ class Runner:
         self.now_ns = 0
         self.steps_done = 0
         self.message_counts: dict[str, int] = defaultdict(int)
-        self.seconds_by_component: dict[str, float] = defaultdict(float)
         self.seconds_recording = 0.0
         self.topics = dict(producers)
+
+    @property
+    def seconds_by_component(self) -> dict[str, float]:
+        """Seconds (wall clock) spent in ``update`` + ``receive`` per component type name."""
+        return dict(zip(self._timer_names, self._seconds, strict=True))
 
     @property
     def recorder(self) -> Recorder | None:
@@ -158,14 +173,14 @@ class Runner:
         self._pending = []
         t0 = time.perf_counter()
         write = self._recorder.write  # (messages are only queued while there is a recorder)
-        done = 0
+        rest = iter(pending)
         try:
-            for topic, msg, log_time in pending:
-                done += 1
+            for topic, msg, log_time in rest:
                 write(topic, msg, log_time)
         finally:  # a message the recorder refused is dropped; the ones after it stay queued
-            if done < len(pending):
-                self._pending[:0] = pending[done:]
+            left = list(rest)  # (the iterator is past the refused one)
+            if left:
+                self._pending[:0] = left
             self.seconds_recording += time.perf_counter() - t0
 
     def step(self) -> None:
@@ -174,25 +189,25 @@ class Runner:
         # delivery: count, queue for the recorder, hand to the subscribers, timing each call
         # with one clock reading between two timed calls
         perf = time.perf_counter
-        seconds = self.seconds_by_component
+        seconds = self._seconds
         counts = self.message_counts
-        subscribers = self.subscribers
+        deliver = self._deliver
         record = self._pending.append if self._recorder is not None else None
-        for comp in self.components:
-            if now % comp.period_ns:
+        for comp, period, slot in self._schedule:
+            if now % period:
                 continue
             t0 = perf()
             produced = comp.update(now)
             t1 = perf()
-            seconds[type(comp).__name__] += t1 - t0
+            seconds[slot] += t1 - t0
             for topic, msg in produced:
                 counts[topic] += 1
                 if record is not None:
                     record((topic, msg, now))
-                for sub in subscribers.get(topic, ()):
+                for sub, sub_slot in deliver.get(topic, ()):
                     sub.receive(topic, msg)
                     t0, t1 = t1, perf()
-                    seconds[type(sub).__name__] += t1 - t0
+                    seconds[sub_slot] += t1 - t0
         if len(self._pending) >= self.record_batch:
             self.flush_recording()
         self.now_ns = now + self.step_ns

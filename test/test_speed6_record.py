@@ -37,6 +37,9 @@ Issue 12, sixth pass (recording and runner): each fast path against a second imp
   or its error) and later edits of a serialised message.
 * ``McapRecorder.write``'s common case: the whole file against the general write path
   (``publish_time_ns`` given), and readable by mcap and rosbags.
+* ``Runner``: its per-step bookkeeping (time accumulators per component type, subscriber
+  table resolved at construction) against a direct model of the schedule, and its batch
+  hand-over to a recorder that refuses a message (dropped, the later ones kept).
 """
 
 from __future__ import annotations
@@ -264,3 +267,100 @@ def test_recorder_common_write_path_gives_the_general_path_file(tmp_path: Path):
 def test_zstd_level_is_libmcaps_default_for_rosbag2_jazzy():
     # libmcap v1.3.0 (vendored by rosbag2 Jazzy) maps CompressionLevel::Default to zstd 1
     assert ZSTD_LEVEL == 1
+
+
+class _Comp:
+    """A component that logs its calls; two instances may share a type (one timer)."""
+
+    def __init__(self, log, name, period_ns, inputs, outputs, produce):
+        self.log, self.name, self.period_ns = log, name, period_ns
+        self.inputs, self.outputs, self._produce = inputs, outputs, produce
+
+    def receive(self, topic, msg):
+        self.log.append(('receive', self.name, topic, msg))
+
+    def update(self, now_ns):
+        self.log.append(('update', self.name, now_ns))
+        return self._produce(now_ns)
+
+
+class _Other(_Comp):
+    pass
+
+
+def _graph(log):
+    a = _Comp(log, 'a', 1000, {'/y': 't'}, {'/x': 't', '/z': 't'},
+              lambda now: [('/x', now), ('/z', -now)] if now % 3000 == 0 else [('/x', now)])
+    b = _Comp(log, 'b', 2000, {'/x': 't', '/z': 't'}, {'/y': 't'}, lambda now: [('/y', now)])
+    c = _Other(log, 'c', 5000, {'/x': 't', '/y': 't'}, {}, lambda now: [])
+    return [a, b, c]
+
+
+def _model(components, steps, step_ns):
+    """Return the runner's contract: call order and deliveries, counts, recorded triples."""
+    log, counts, recorded = [], {}, []
+    subs = {}
+    for comp in components:
+        for topic in comp.inputs:
+            subs.setdefault(topic, []).append(comp)
+    for k in range(steps):
+        now = k * step_ns
+        for comp in components:
+            if now % comp.period_ns:
+                continue
+            log.append(('update', comp.name, now))
+            for topic, msg in comp._produce(now):
+                counts[topic] = counts.get(topic, 0) + 1
+                recorded.append((topic, msg, now))
+                for sub in subs.get(topic, []):
+                    log.append(('receive', sub.name, topic, msg))
+    return log, counts, recorded
+
+
+class _Keep:
+    def __init__(self, refuse=()):
+        self.messages, self.refuse = [], set(refuse)
+
+    def write(self, topic, msg, log_time_ns):
+        if (topic, msg) in self.refuse:
+            raise ValueError(f'refused {topic} {msg}')
+        self.messages.append((topic, msg, log_time_ns))
+
+
+@pytest.mark.parametrize('batch', [1, 5, 64])
+def test_runner_steps_like_a_model_of_its_schedule(batch):
+    from sim_node.runner import Runner
+
+    log = []
+    comps = _graph(log)
+    rec = _Keep()
+    runner = Runner(comps, step_ns=1000, recorder=rec, record_batch=batch)
+    runner.run(61)
+    want_log, want_counts, want_recorded = _model(_graph([]), 61, 1000)
+    assert log == want_log
+    assert dict(runner.message_counts) == want_counts
+    assert rec.messages == want_recorded
+    seconds = runner.seconds_by_component
+    assert list(seconds) == ['_Comp', '_Other']  # by type name: a and b share a timer
+    assert all(v > 0 for v in seconds.values())
+    seconds['_Comp'] = -1.0  # a copy: the runner's accounting is not changed through it
+    assert runner.seconds_by_component['_Comp'] > 0
+
+
+def test_runner_drops_a_refused_message_and_keeps_the_later_ones():
+    from sim_node.runner import Runner
+
+    log = []
+    rec = _Keep(refuse={('/y', 4000)})
+    runner = Runner(_graph(log), step_ns=1000, recorder=rec, record_batch=1000)
+    for _ in range(10):
+        runner.step()
+    _l, _c, want = _model(_graph([]), 10, 1000)
+    with pytest.raises(ValueError, match='refused /y 4000'):
+        runner.flush_recording()
+    i = want.index(('/y', 4000, 4000))
+    assert rec.messages == want[:i]
+    runner.flush_recording()  # what came after the refused message is still queued
+    assert rec.messages == want[:i] + want[i + 1:]
+    runner.flush_recording()  # nothing left, nothing twice
+    assert rec.messages == want[:i] + want[i + 1:]
