@@ -285,7 +285,7 @@ class _Comp:
 
 
 class _Other(_Comp):
-    pass
+    """A second component type (its own timer)."""
 
 
 def _graph(log):
@@ -318,6 +318,8 @@ def _model(components, steps, step_ns):
 
 
 class _Keep:
+    """A recorder that keeps what it is given and refuses the listed (topic, msg)."""
+
     def __init__(self, refuse=()):
         self.messages, self.refuse = [], set(refuse)
 
