@@ -56,6 +56,7 @@ Example::
 
 from __future__ import annotations
 
+import array
 from collections.abc import Iterable, Iterator, Mapping
 import contextlib
 import dataclasses
@@ -67,6 +68,7 @@ import os
 from pathlib import Path
 import re
 import struct
+import sys
 from typing import Any, NamedTuple
 import zlib
 
@@ -94,13 +96,13 @@ from rosbags.interfaces import Nodetype
 from rosbags.typesys import get_types_from_idl, get_types_from_msg, get_typestore, Stores
 
 from .ros_messages import (
+    cdr_serializer,
     CLOCK,
     DIAGNOSTIC_ARRAY,
     FLOAT64_MULTIARRAY,
     JOINT_STATE,
     JOINT_TRAJECTORY,
     msgdef,
-    serialize_cdr,
     type_hash,
     TYPESTORE,
 )
@@ -109,6 +111,7 @@ __all__ = [
     'CONVENTION_TOPICS',
     'DEFAULT_CHUNK_SIZE',
     'QOS_PROFILES',
+    'ZSTD_LEVEL',
     'BagSummary',
     'McapRecorder',
     'QosProfile',
@@ -303,20 +306,29 @@ class _DirectSink:
 
 
 class _ChannelState:
-    __slots__ = ('count', 'id', 'last_ns', 'typename')
+    __slots__ = ('count', 'id', 'last_ns', 'serialize', 'typename')
 
     def __init__(self, channel_id: int, typename: str) -> None:
         self.id = channel_id
         self.typename = typename
+        self.serialize = cdr_serializer(typename)  # `serialize_cdr` bound to the type
         self.last_ns = -1
         self.count = 0
+
+
+#: zstd level of the chunks: libmcap's ``CompressionLevel::Default`` for zstd in the version
+#: rosbag2 Jazzy vendors (mcap C++ v1.3.0, ``mcap_vendor``), i.e. what ``ros2 bag record -s
+#: mcap`` writes when its storage config asks for ``compression: Zstd`` (rosbag2's own default
+#: is no compression; its ``zstd_fast`` preset uses level -5).  zstd's own default level 3
+#: costs about twice the CPU time for 6 % smaller files of our topics.
+ZSTD_LEVEL = 1
 
 
 def _compressor(name: str) -> Any:
     if name == 'zstd':
         import zstandard
 
-        return zstandard.ZstdCompressor(level=3).compress  # zstd's default level
+        return zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress
     if name == 'lz4':
         import lz4.frame
 
@@ -325,6 +337,7 @@ def _compressor(name: str) -> Any:
 
 
 _MESSAGE_HEAD = struct.Struct('<BQHIQQ')  # opcode, record length, channel, seq, log, publish
+_OP_MESSAGE = int(Opcode.MESSAGE)  # (a plain int: an enum member is looked up per use)
 
 
 def _record(record: Any) -> bytes:
@@ -334,6 +347,7 @@ def _record(record: Any) -> bytes:
 
 
 _INDEX_HEAD = struct.Struct('<BQHI')  # opcode, record length, channel id, entries length
+_BIG_ENDIAN = sys.byteorder == 'big'
 
 
 def _message_index_record(channel_id: int, flat: list[int]) -> bytes:
@@ -342,9 +356,12 @@ def _message_index_record(channel_id: int, flat: list[int]) -> bytes:
 
     The bytes of ``mcap.records.MessageIndex(channel_id, pairs).write`` (test_recording.py
     compares them) in one ``struct.pack`` and one array conversion instead of two 8-byte
-    writes per message.
+    writes per message (``array.array``: 1.6x faster than ``np.array`` for these lists).
     """
-    body = np.array(flat, dtype='<u8').tobytes()
+    values = array.array('Q', flat)  # (native order: made little endian below)
+    if _BIG_ENDIAN:  # pragma: no cover - little-endian machines only here
+        values.byteswap()
+    body = values.tobytes()
     return _INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + len(body), channel_id, len(body)) + body
 
 
@@ -592,7 +609,6 @@ class McapRecorder:
             raise
         self._start_ns: int | None = None
         self._end_ns = 0
-        self._serialize = serialize_cdr  # rosbags' bytes, fast paths for the 1 kHz types
 
     # ----------------------------------------------------------------------------------------
     @property
@@ -627,13 +643,13 @@ class McapRecorder:
         """
         ch = self._channels.get(topic)
         if (publish_time_ns is None and ch is not None and type(log_time_ns) is int
-                and 0 <= log_time_ns and ch.last_ns <= log_time_ns and not self._closed
+                and ch.last_ns <= log_time_ns and 0 <= log_time_ns and not self._closed
                 and getattr(msg, '__msgtype__', None) == ch.typename):
             # the common case in one piece (the checks below pass): serialise and append
             t = log_time_ns
-            data = self._serialize(msg, ch.typename)
+            data = ch.serialize(msg)
             ch.last_ns = t
-            ch.count += 1
+            seq = ch.count = ch.count + 1
             w = self._writer
             chunk = w._chunk
             if chunk and w._chunk_end_ns <= t:  # (`_ChunkedWriter.add_message` inlined)
@@ -645,7 +661,7 @@ class McapRecorder:
                 else:
                     index += (t, len(chunk))
                 w._chunk_end_ns = t
-                chunk += _MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), cid, ch.count, t, t)
+                chunk += _MESSAGE_HEAD.pack(_OP_MESSAGE, 22 + len(data), cid, seq, t, t)
                 chunk += data
                 if t > w._end_ns:
                     w._end_ns = t
@@ -654,7 +670,7 @@ class McapRecorder:
                 if len(chunk) >= w._chunk_size:
                     w.flush()
             else:
-                w.add_message(ch.id, t, data, t, ch.count)
+                w.add_message(ch.id, t, data, t, seq)
             if self._start_ns is None or t < self._start_ns:
                 self._start_ns = t
             if t > self._end_ns:
@@ -664,7 +680,7 @@ class McapRecorder:
         if getattr(msg, '__msgtype__', None) != ch.typename:
             got = getattr(msg, '__msgtype__', type(msg).__name__)
             raise ValueError(f'msg for {topic} must be a {ch.typename}, got {got}')
-        data = self._serialize(msg, ch.typename)
+        data = ch.serialize(msg)
         self._append(ch, t, data, publish_time_ns)
 
     def write_serialized(self, topic: str, data: bytes | memoryview, log_time_ns: int,
