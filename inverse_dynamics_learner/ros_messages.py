@@ -1339,6 +1339,9 @@ def cdr_serializer(typename: str) -> Callable[[Any], bytes | memoryview]:
     ``typename`` must be a known type (else ValueError).
     """
     _known(typename)
+    # rosbags generates a type's codecs (Python source, compiled) on its first use, ~10-50 ms
+    # per type: done here, when the recorder registers the topic, not inside the loop
+    TYPESTORE.get_msgdef(typename)
     writer = _FAST_CDR.get(typename)
     general = TYPESTORE.serialize_cdr
     if writer is None:

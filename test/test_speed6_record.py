@@ -45,6 +45,8 @@ Issue 12, sixth pass (recording and runner): each fast path against a second imp
 from __future__ import annotations
 
 from pathlib import Path
+import subprocess
+import sys
 
 from inverse_dynamics_learner import ros_messages as rm
 from inverse_dynamics_learner.recording import (
@@ -216,6 +218,20 @@ def test_bound_serialiser_of_other_types_and_unknown_type():
     with pytest.raises(ValueError, match='typename must be a ROS 2 Jazzy message type'):
         rm.cdr_serializer('pkg/msg/Nope')
 
+
+
+def test_bound_serialiser_generates_the_rosbags_codecs_when_bound():
+    """The type's rosbags codecs exist once bound (first use, not inside the loop)."""
+    code = (
+        'from inverse_dynamics_learner import ros_messages as rm\n'
+        'before = rm.DIAGNOSTIC_ARRAY in rm.TYPESTORE.cache\n'
+        'rm.cdr_serializer(rm.DIAGNOSTIC_ARRAY)\n'
+        'print(before, rm.DIAGNOSTIC_ARRAY in rm.TYPESTORE.cache,'
+        ' "diagnostic_msgs/msg/KeyValue" in rm.TYPESTORE.cache)\n'
+    )
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, cwd=Path(__file__).resolve().parents[1])
+    assert out.stdout.split() == ['False', 'True', 'True']
 
 def _messages(k_steps=2500):
     """Return a stream like the closed loop's: 1 kHz JointState, Clock, command, 100 Hz rest."""
