@@ -219,7 +219,6 @@ def test_bound_serialiser_of_other_types_and_unknown_type():
         rm.cdr_serializer('pkg/msg/Nope')
 
 
-
 def test_bound_serialiser_generates_the_rosbags_codecs_when_bound():
     """The type's rosbags codecs exist once bound (first use, not inside the loop)."""
     code = (
@@ -232,6 +231,7 @@ def test_bound_serialiser_generates_the_rosbags_codecs_when_bound():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True, cwd=Path(__file__).resolve().parents[1])
     assert out.stdout.split() == ['False', 'True', 'True']
+
 
 def _messages(k_steps=2500):
     """Return a stream like the closed loop's: 1 kHz JointState, Clock, command, 100 Hz rest."""
