@@ -222,6 +222,13 @@ class NLMLObjective:
             self._Xc = np.ascontiguousarray(Xc)
             self._Kf = np.empty((n, n))
             self._e = np.empty(n * (n - 1) // 2)
+        #: LAPACK through the compiled kernels on work arrays (else scipy's f2py wrappers)
+        self._lapack = self.compiled and sogp_kernels.LAPACK_AVAILABLE
+        if self._lapack:
+            self._A = np.empty((n, n))  # Lᵀ, C order (= L in LAPACK's Fortran sense)
+            self._Linv = np.empty((n, n))  # (L⁻¹)ᵀ, then K⁻¹ (its transpose: Fortran view)
+            self._KinvF = self._Linv.T
+            self._alpha = np.empty(n)
         self.n_evaluations = 0
         self.last_jitter = 0.0
 
@@ -355,7 +362,10 @@ class NLMLObjective:
         np.exp(e, out=e)
         sogp_kernels.ard_fill_kernel(e, theta1, Kf)
         yield  # phase 1 done: K_f
-        f, alpha, Kinv = yield from self._factor_phases(Kf, noise, theta1, diag)
+        if self._lapack:
+            f, alpha, Kinv = yield from self._factor_phases_compiled(Kf, noise, theta1, diag)
+        else:
+            f, alpha, Kinv = yield from self._factor_phases(Kf, noise, theta1, diag)
         g = np.empty(self.n_params)
         sogp_kernels.ard_nlml_gradient(Kinv, alpha, Kf, self._Xc, t2, noise, g)
         if not (np.isfinite(f) and np.isfinite(g).all()):
@@ -363,6 +373,48 @@ class NLMLObjective:
                 'NLML or its gradient is not finite (ill-conditioned K)'
             )
         return f, g
+
+
+    def _factor_phases_compiled(self, Kf: np.ndarray, noise: float, theta1: float, diag: slice,
+                                ) -> Generator[None, None, tuple[float, np.ndarray, np.ndarray]]:
+        """
+        `_factor_phases` with the LAPACK calls in compiled kernels on the work arrays.
+
+        The same routines on the same bytes (see ``sogp_kernels.chol_solve``), the same jitter
+        sequence and errors; K⁻¹ is returned as a Fortran-ordered view, as dlauum's output.
+        """
+        A, alpha = self._A, self._alpha
+        potrf, potrs, trtri, lauum = sogp_kernels.LAPACK_ADDRESSES
+        scale = theta1 + noise
+        last_info = 0
+        for rel in JITTER_LEVELS:
+            jitter = rel * scale
+            info = sogp_kernels.chol_solve(Kf, noise + jitter, self._y, A, alpha, potrf, potrs)
+            if info == 0:
+                break
+            last_info = info
+        else:
+            raise _not_positive_definite(self.n, last_info)
+        self.last_jitter = jitter
+        f = (0.5 * float(self._y @ alpha) + float(np.log(A.flat[diag]).sum())
+             + 0.5 * self.n * _LOG_2PI)
+        yield  # phase 2 done: Cholesky, α, NLML
+        info = sogp_kernels.triangular_inverse(A, self._Linv, trtri)
+        if info != 0:
+            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
+        yield  # phase 3 done: L⁻¹
+        info = sogp_kernels.inverse_from_triangular_inverse(self._Linv, lauum)
+        if info != 0:
+            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
+        return f, alpha, self._KinvF
+
+
+def _not_positive_definite(n: int, last_info: int) -> NotPositiveDefiniteError:
+    return NotPositiveDefiniteError(
+        f'K + σ_n² I ({n}×{n}) is not positive definite even with jitter '
+        f'{JITTER_LEVELS[-1]:g}×mean(diag) (LAPACK dpotrf info={last_info}); '
+        'check for duplicate inputs with tiny noise or extreme hyperparameters'
+    )
 
 
 def run_phases(phases: Generator[None, None, Any]) -> Any:
@@ -413,11 +465,7 @@ def _cholesky_with_jitter(
         if info == 0:
             return L, jitter
         last_info = info
-    raise NotPositiveDefiniteError(
-        f'K + σ_n² I ({n}×{n}) is not positive definite even with jitter '
-        f'{JITTER_LEVELS[-1]:g}×mean(diag) (LAPACK dpotrf info={last_info}); '
-        'check for duplicate inputs with tiny noise or extreme hyperparameters'
-    )
+    raise _not_positive_definite(n, last_info)
 
 
 def negative_log_marginal_likelihood(

@@ -662,6 +662,134 @@ def ard_nlml_gradient(Kinv: np.ndarray, alpha: np.ndarray, Kf: np.ndarray, Xc: n
     g[d + 1] = 0.5 * noise * tr_w
 
 
+# ---------------------------------------------------------------- LAPACK from compiled code
+# The NLML's Cholesky, solve and inverse are scipy's LAPACK routines (dpotrf, dpotrs, dtrtri,
+# dlauum).  scipy.linalg.lapack reaches them through f2py wrappers (argument parsing, a Fortran
+# copy of a C-ordered input, new output arrays: ≈ 2–5 µs per call); these kernels call the same
+# routines of the same library through ``scipy.linalg.cython_lapack``'s function pointers, on
+# the caller's work arrays.  The pointers are passed in as integers (``LAPACK_ADDRESSES``), so
+# the compiled code holds no process-specific constant and can be cached.  A symmetric
+# C-ordered matrix has the memory of its Fortran-ordered copy, so the routines see exactly the
+# bytes the f2py wrappers pass them and return the same bits; the factor L (lower, Fortran
+# sense) is then the C-ordered array's transpose.  Tested against scipy.linalg.lapack in
+# test/test_speed6_tick.py.
+
+
+def _lapack_setup() -> tuple[tuple[int, int, int, int] | None, Any, Any, Any, Any]:
+    """Return (addresses of dpotrf, dpotrs, dtrtri, dlauum; the four call intrinsics)."""
+    if numba is None:
+        return (None, None, None, None, None)
+    try:
+        from llvmlite import ir
+        from numba.core import cgutils
+        from numba.extending import get_cython_function_address, intrinsic
+
+        addresses = tuple(
+            int(get_cython_function_address('scipy.linalg.cython_lapack', name))
+            for name in ('dpotrf', 'dpotrs', 'dtrtri', 'dlauum'))
+    except Exception:  # noqa: BLE001 - no cython_lapack or numba internals moved: f2py path
+        return (None, None, None, None, None)
+
+    def codegen(spec: str) -> Any:
+        """Call (address, args…) as void f(args…, int *info); spec: c char, i int, a array."""
+        def gen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+            i32 = ir.IntType(32)
+            ptrs = []
+            for kind, ty, val in zip(spec, sig.args[1:], args[1:], strict=True):
+                if kind == 'c':
+                    ptrs.append(cgutils.alloca_once_value(builder,
+                                                          builder.trunc(val, ir.IntType(8))))
+                elif kind == 'i':
+                    ptrs.append(cgutils.alloca_once_value(builder, builder.trunc(val, i32)))
+                else:
+                    ptrs.append(context.make_array(ty)(context, builder, val).data)
+            info = cgutils.alloca_once_value(builder, i32(0))
+            ptrs.append(info)
+            fnty = ir.FunctionType(ir.VoidType(), [p.type for p in ptrs])
+            builder.call(builder.inttoptr(args[0], fnty.as_pointer()), ptrs)
+            return builder.sext(builder.load(info), ir.IntType(64))
+        return gen
+
+    i8 = numba.types.int64
+
+    @intrinsic
+    def potrf(typingctx, addr, uplo, n, a, lda):  # noqa: ANN001, ANN202
+        return i8(addr, uplo, n, a, lda), codegen('ciai')
+
+    @intrinsic
+    def potrs(typingctx, addr, uplo, n, nrhs, a, lda, b, ldb):  # noqa: ANN001, ANN202
+        return i8(addr, uplo, n, nrhs, a, lda, b, ldb), codegen('ciiaiai')
+
+    @intrinsic
+    def trtri(typingctx, addr, uplo, diag, n, a, lda):  # noqa: ANN001, ANN202
+        return i8(addr, uplo, diag, n, a, lda), codegen('cciai')
+
+    @intrinsic
+    def lauum(typingctx, addr, uplo, n, a, lda):  # noqa: ANN001, ANN202
+        return i8(addr, uplo, n, a, lda), codegen('ciai')
+
+    return (addresses, potrf, potrs, trtri, lauum)
+
+
+LAPACK_ADDRESSES, _potrf, _potrs, _trtri, _lauum = _lapack_setup()
+#: the NLML's LAPACK kernels below can be used (numba and scipy's cython_lapack importable)
+LAPACK_AVAILABLE = LAPACK_ADDRESSES is not None
+_L, _N = 76, 78  # ord('L'), ord('N')
+
+
+def _jit_plain(fn: Any) -> Any:
+    """Compile without fast-math, cached on disk where possible (copies and single ops only)."""
+    if not LAPACK_AVAILABLE:
+        return fn
+    try:
+        return numba.njit(cache=True, nogil=True)(fn)
+    except Exception:  # noqa: BLE001 - no writable cache locator: compile per process
+        return numba.njit(cache=False, nogil=True)(fn)
+
+
+@_jit_plain
+def chol_solve(Kf: np.ndarray, s: float, y: np.ndarray, A: np.ndarray, alpha: np.ndarray,
+               potrf: int, potrs: int) -> int:
+    """
+    Factor K = K_f + s·I and solve α = K⁻¹y, as scipy's dpotrf(clean=1) and dpotrs; return info.
+
+    K_f (N, N) symmetric C-ordered; A (N, N) C-ordered receives Lᵀ (L the lower Cholesky
+    factor, strict lower triangle of A zeroed as the wrapper's ``clean``); alpha (N,) receives
+    K⁻¹y for y (N,).  Returns dpotrf's info (0 = success; then alpha is set) or dpotrs's.
+    """
+    n = Kf.shape[0]
+    for a in range(n):
+        for b in range(n):
+            A[a, b] = Kf[a, b]
+        A[a, a] = Kf[a, a] + s
+    info = _potrf(potrf, _L, n, A, n)
+    if info != 0:
+        return info
+    for a in range(n):
+        for b in range(a):
+            A[a, b] = 0.0
+    for a in range(n):
+        alpha[a] = y[a]
+    return _potrs(potrs, _L, n, 1, A, n, alpha, n)
+
+
+@_jit_plain
+def triangular_inverse(A: np.ndarray, out: np.ndarray, trtri: int) -> int:
+    """Write Lᵀ⁻¹ (C order; L⁻¹ in LAPACK's Fortran sense) of A = Lᵀ (N, N) into out: dtrtri."""
+    n = A.shape[0]
+    for a in range(n):
+        for b in range(n):
+            out[a, b] = A[a, b]
+    return _trtri(trtri, _L, _N, n, out, n)
+
+
+@_jit_plain
+def inverse_from_triangular_inverse(Linv: np.ndarray, lauum: int) -> int:
+    """Overwrite Linv (C order, = (L⁻¹)ᵀ) with K⁻¹ = L⁻ᵀL⁻¹ (lower, Fortran sense): dlauum."""
+    n = Linv.shape[0]
+    return _lauum(lauum, _L, n, Linv, n)
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel once per process on a tiny problem."""
     global _WARM
@@ -705,4 +833,12 @@ def warm_up() -> None:
     # K⁻¹ as the NLML passes it: LAPACK dlauum's output is Fortran-ordered (a signature of its
     # own; compiled on first use it stalled the ROS graph's plant thread for ~1 s)
     ard_nlml_gradient(np.asfortranarray(Kf), Y[:, 0].copy(), Kf, X, w[0], 0.1, np.zeros(d + 2))
+    if LAPACK_AVAILABLE:  # the NLML's LAPACK kernels on an SPD 2 × 2 (C-ordered work arrays)
+        potrf, potrs, trtri, lauum = LAPACK_ADDRESSES
+        K2, A2, L2 = np.eye(2), np.empty((2, 2)), np.empty((2, 2))
+        a2 = np.empty(2)
+        chol_solve(K2, 0.5, np.ones(2), A2, a2, potrf, potrs)
+        triangular_inverse(A2, L2, trtri)
+        inverse_from_triangular_inverse(L2, lauum)
+        ard_nlml_gradient(L2.T, a2, K2, X[:2], w[0], 0.1, np.zeros(d + 2))
     _WARM = True
