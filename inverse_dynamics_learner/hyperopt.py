@@ -75,6 +75,8 @@ from .kernels import Kernel, KERNEL_TYPES, make_kernel
 from .ncg import NonlinearConjugateGradient
 from .nlml import LogNormalPrior, n_log_params, NLMLObjective, run_phases
 
+_F64 = np.dtype(np.float64)
+
 __all__ = [
     'DEFAULT_AMPLITUDE_RANGE',
     'DEFAULT_INV_SQ_LENGTH_RANGE',
@@ -156,6 +158,8 @@ class _Objective:
     ) -> None:
         self.nlml = NLMLObjective(X, y, kernel_type, prior=prior, raise_on_failure=False,
                                   compiled=compiled)
+        #: the NLML runs in one piece (`_call_direct`): compiled ARD with the LAPACK kernels
+        self._direct = self.nlml.direct
         self.lower = lower
         self.upper = upper
         self.weight = weight
@@ -172,7 +176,23 @@ class _Objective:
             if np.array_equal(ahead[0], lp):  # evaluated ahead, phase by phase
                 return ahead[1]
             self.n_ahead_missed += 1
+        if (self._direct and type(lp) is np.ndarray and lp.dtype == _F64
+                and lp.shape == self.lower.shape):
+            return self._call_direct(lp)
         return run_phases(self.phases(lp))
+
+    def _call_direct(self, lp: np.ndarray) -> tuple[float, np.ndarray]:
+        """
+        Run the call in one piece (compiled NLML with its LAPACK kernels): the same bits.
+
+        One compiled pass classifies lp (finite; outside the box, i.e. the wall's excess is
+        nonzero; |lp| > 708 for exp), instead of the checks of `phases` and the NLML's.
+        """
+        flags = sogp_kernels.log_params_flags(lp, self.lower, self.upper)
+        if not flags & 1:
+            return float('inf'), np.full(lp.shape, np.nan)
+        f, g = self.nlml.evaluate_unchecked(lp, bool(flags & 4))
+        return self._walls(lp, f, g, bool(flags & 2))
 
     def phases(self, lp: np.ndarray) -> Generator[None, None, tuple[float, np.ndarray]]:
         """Return the call's evaluation as a generator of resumable phases, as the NLML's."""
@@ -180,7 +200,14 @@ class _Objective:
             return float('inf'), np.full(lp.shape, np.nan)
         f, g = yield from self.nlml.phases(lp)
         excess = np.maximum(lp - self.upper, 0.0) - np.maximum(self.lower - lp, 0.0)
-        if excess.any():
+        return self._walls(lp, f, g, bool(excess.any()), excess)
+
+    def _walls(self, lp: np.ndarray, f: float, g: np.ndarray, outside: bool,
+               excess: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+        """Add the soft walls to the NLML's (f, g) at lp; ``outside``: excess is nonzero."""
+        if outside:
+            if excess is None:
+                excess = np.maximum(lp - self.upper, 0.0) - np.maximum(self.lower - lp, 0.0)
             f = f + 0.5 * self.weight * float(excess @ excess)
             g = g + self.weight * excess
         # relative noise floor: log σ_n² − log θ1 >= log_noise_ratio (soft wall as above)

@@ -59,6 +59,7 @@ not identify them (e.g. the noise on a small buffer).
 from __future__ import annotations
 
 from collections.abc import Generator
+import math
 from typing import Any
 
 import numpy as np
@@ -229,6 +230,7 @@ class NLMLObjective:
             self._Linv = np.empty((n, n))  # (L⁻¹)ᵀ, then K⁻¹ (its transpose: Fortran view)
             self._KinvF = self._Linv.T
             self._alpha = np.empty(n)
+            self._diag = slice(None, None, n + 1)
         self.n_evaluations = 0
         self.last_jitter = 0.0
 
@@ -245,7 +247,71 @@ class NLMLObjective:
 
     def __call__(self, log_params: Any) -> tuple[float, np.ndarray]:
         """Return (NLML [+ prior], gradient (P+1,)) at ``log_params`` (P+1,)."""
+        if self._lapack:
+            lp = self._check(log_params)
+            extreme = bool(sogp_kernels.log_params_flags(lp, lp, lp) & 4)
+            return self.evaluate_unchecked(lp, extreme)
         return run_phases(self.phases(log_params))
+
+    @property
+    def direct(self) -> bool:
+        """Return True if :meth:`evaluate_unchecked` runs the evaluation in one piece."""
+        return self._lapack
+
+    def evaluate_unchecked(self, lp: np.ndarray, extreme: bool = True
+                           ) -> tuple[float, np.ndarray]:
+        """
+        Return the call's (f, g) for checked log-parameters lp, float64 (P+1,) and finite.
+
+        ``extreme``: some entry may overflow or underflow exp() (|lp| > 708; False skips the
+        errstate guard and the finite check of θ, which then cannot fail).  For the compiled
+        ARD path with the LAPACK kernels (:attr:`direct`) the four phases run in one piece
+        without the generator, operation for operation as :meth:`phases` (same bits); otherwise
+        it runs the phases.
+        """
+        if not self._lapack:
+            return run_phases(self.phases(lp))
+        self.n_evaluations += 1
+        try:
+            f, g = self._evaluate_direct(lp, extreme)
+        except NotPositiveDefiniteError:
+            if self.raise_on_failure:
+                raise
+            return float('inf'), np.full(self.n_params, np.nan)
+        if self.prior is not None:
+            fp, gp = self.prior(lp)
+            f += fp
+            g = g + gp
+        return f, g
+
+    def _evaluate_direct(self, lp: np.ndarray, extreme: bool) -> tuple[float, np.ndarray]:
+        """`_evaluate` + `_evaluate_compiled` + `_factor_phases_compiled` without the yields."""
+        if extreme:
+            with np.errstate(over='ignore', under='ignore', invalid='ignore'):
+                theta = np.exp(lp)
+            if not np.isfinite(theta).all():
+                raise NotPositiveDefiniteError(
+                    f'log_params {lp} overflow exp(); the covariance is not representable'
+                )
+        else:  # |lp| <= 708: exp neither overflows nor underflows
+            theta = np.exp(lp)
+        theta1 = float(theta[0])
+        noise = float(theta[-1])
+        t2 = theta[1:-1]
+        Kf = self._Kf
+        e = self._e
+        sogp_kernels.ard_neg_sq_dists(self._Xc, t2, e)
+        np.exp(e, out=e)
+        sogp_kernels.ard_fill_kernel(e, theta1, Kf)
+        f = self._factor_compiled(Kf, noise, theta1)
+        self._invert_compiled()
+        g = np.empty(self.n_params)
+        sogp_kernels.ard_nlml_gradient(self._KinvF, self._alpha, Kf, self._Xc, t2, noise, g)
+        if not (math.isfinite(f) and sogp_kernels.all_finite(g)):
+            raise NotPositiveDefiniteError(
+                'NLML or its gradient is not finite (ill-conditioned K)'
+            )
+        return f, g
 
     def phases(self, log_params: Any) -> Generator[None, None, tuple[float, np.ndarray]]:
         """
@@ -383,8 +449,17 @@ class NLMLObjective:
         The same routines on the same bytes (see ``sogp_kernels.chol_solve``), the same jitter
         sequence and errors; K⁻¹ is returned as a Fortran-ordered view, as dlauum's output.
         """
+        f = self._factor_compiled(Kf, noise, theta1)
+        yield  # phase 2 done: Cholesky, α, NLML
+        self._invert_compiled(1)
+        yield  # phase 3 done: L⁻¹
+        self._invert_compiled(2)
+        return f, self._alpha, self._KinvF
+
+    def _factor_compiled(self, Kf: np.ndarray, noise: float, theta1: float) -> float:
+        """Cholesky with jitter, α = K⁻¹y into the work arrays; return the NLML f."""
         A, alpha = self._A, self._alpha
-        potrf, potrs, trtri, lauum = sogp_kernels.LAPACK_ADDRESSES
+        potrf, potrs = sogp_kernels.LAPACK_ADDRESSES[:2]
         scale = theta1 + noise
         last_info = 0
         for rel in JITTER_LEVELS:
@@ -396,17 +471,23 @@ class NLMLObjective:
         else:
             raise _not_positive_definite(self.n, last_info)
         self.last_jitter = jitter
-        f = (0.5 * float(self._y @ alpha) + float(np.log(A.flat[diag]).sum())
-             + 0.5 * self.n * _LOG_2PI)
-        yield  # phase 2 done: Cholesky, α, NLML
-        info = sogp_kernels.triangular_inverse(A, self._Linv, trtri)
-        if info != 0:
-            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
-        yield  # phase 3 done: L⁻¹
-        info = sogp_kernels.inverse_from_triangular_inverse(self._Linv, lauum)
-        if info != 0:
-            raise NotPositiveDefiniteError(f'inverse from Cholesky failed (LAPACK info={info})')
-        return f, alpha, self._KinvF
+        return (0.5 * float(self._y @ alpha) + float(np.log(A.flat[self._diag]).sum())
+                + 0.5 * self.n * _LOG_2PI)
+
+    def _invert_compiled(self, steps: int = 3) -> None:
+        """K⁻¹ from the factor in the work arrays: L⁻¹ (steps & 1: dtrtri), L⁻ᵀL⁻¹ (& 2)."""
+        if steps & 1:
+            info = sogp_kernels.triangular_inverse(self._A, self._Linv,
+                                                   sogp_kernels.LAPACK_ADDRESSES[2])
+            if info != 0:
+                raise NotPositiveDefiniteError(
+                    f'inverse from Cholesky failed (LAPACK info={info})')
+        if steps & 2:
+            info = sogp_kernels.inverse_from_triangular_inverse(
+                self._Linv, sogp_kernels.LAPACK_ADDRESSES[3])
+            if info != 0:
+                raise NotPositiveDefiniteError(
+                    f'inverse from Cholesky failed (LAPACK info={info})')
 
 
 def _not_positive_definite(n: int, last_info: int) -> NotPositiveDefiniteError:

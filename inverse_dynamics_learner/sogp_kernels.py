@@ -790,6 +790,38 @@ def inverse_from_triangular_inverse(Linv: np.ndarray, lauum: int) -> int:
     return _lauum(lauum, _L, n, Linv, n)
 
 
+def _log_params_flags(lp: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> int:
+    """
+    Classify log-parameters lp (P,) against the box [lower, upper] (P,): bit flags.
+
+    1: every entry finite; 2: some entry outside the box (lp < lower or lp > upper, i.e.
+    the soft wall's excess is not all zero); 4: some entry > 709 or < −708 (exp may
+    overflow or underflow).  Only comparisons, so exact.
+    """
+    flags = 1
+    for i in range(lp.shape[0]):
+        v = lp[i]
+        if not math.isfinite(v):
+            return 0
+        if v < lower[i] or v > upper[i]:
+            flags |= 2
+        if v > 709.0 or v < -708.0:
+            flags |= 4
+    return flags
+
+
+def _all_finite(a: np.ndarray) -> bool:
+    """Return True if every entry of a (n,) is finite (numpy's np.isfinite(a).all())."""
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return False
+    return True
+
+
+log_params_flags = _jit_plain(_log_params_flags)
+all_finite = _jit_plain(_all_finite)
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel once per process on a tiny problem."""
     global _WARM
@@ -841,4 +873,6 @@ def warm_up() -> None:
         triangular_inverse(A2, L2, trtri)
         inverse_from_triangular_inverse(L2, lauum)
         ard_nlml_gradient(L2.T, a2, K2, X[:2], w[0], 0.1, np.zeros(d + 2))
+        log_params_flags(a2, a2, a2)
+        all_finite(a2)
     _WARM = True

@@ -47,8 +47,9 @@ def nlml_phases(monkeypatch):
     """
     Count NLML evaluations ('evaluations') and the phases run of them ('phases').
 
-    Wraps ``NLMLObjective.phases`` (every evaluation, called or run ahead phase by phase); the
-    counts are a dict the test reads before and after the calls it checks.
+    Wraps ``NLMLObjective.phases`` (every evaluation, called or run ahead phase by phase) and
+    ``evaluate_unchecked`` (a call in one piece: all phases); the counts are a dict the test
+    reads before and after the calls it checks.
     """
     import inverse_dynamics_learner.nlml as nlml_module
 
@@ -66,5 +67,14 @@ def nlml_phases(monkeypatch):
                 return stop.value
             yield
 
+    direct = nlml_module.NLMLObjective.evaluate_unchecked
+
+    def counting_direct(self, lp, extreme=True):
+        if self.direct:  # the four phases in one piece (else it runs `phases`, counted above)
+            calls['evaluations'] += 1
+            calls['phases'] += nlml_module.EVALUATION_PHASES
+        return direct(self, lp, extreme)
+
     monkeypatch.setattr(nlml_module.NLMLObjective, 'phases', counting)
+    monkeypatch.setattr(nlml_module.NLMLObjective, 'evaluate_unchecked', counting_direct)
     return calls
