@@ -608,8 +608,11 @@ class SogpLearner:
         else:
             joints = [self._next_joint]
             self._next_joint = (self._next_joint + 1) % self.n_joints
+        build = self._build
         for j in joints:
-            if j in self.builds_pending:  # the next run starts on the rebuilt model's snapshot
+            # a joint with a pending rebuild (``builds_pending``) waits: its next run starts on
+            # the rebuilt model's snapshot
+            if j in self._queued or (build is not None and j in build.joints):
                 continue
             new = self._adapters[j].step()
             if new is None:

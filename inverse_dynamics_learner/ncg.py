@@ -88,6 +88,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+import math
 from typing import Any
 
 import numpy as np
@@ -98,6 +99,21 @@ PHASES: tuple[str, ...] = ('initialise', 'line_search_start', 'line_search', 'up
 """The phases of :class:`NonlinearConjugateGradient`, in execution order."""
 
 _EXPAND = 4.0  # step growth factor when the secant model has no minimum
+_EPS = np.finfo(float).eps  # numpy float64, as np.finfo(float).eps
+_add_reduce = np.add.reduce
+
+
+def _norm(v: np.ndarray) -> float:
+    """Return float(np.linalg.norm(v)) of a float64 (n,) array: its sqrt(v.dot(v)), same bits."""
+    return math.sqrt(v.dot(v))
+
+
+def _finite(f: float, g: np.ndarray) -> bool:
+    """Return bool(np.isfinite(f) and np.isfinite(g).all()) for a float f, float64 g (n,)."""
+    if not math.isfinite(f):
+        return False
+    # a finite sum means every entry is finite; else (NaN, inf or an overflow) check exactly
+    return math.isfinite(_add_reduce(g)) or bool(np.isfinite(g).all())
 
 
 @dataclass(frozen=True)
@@ -334,7 +350,7 @@ class NonlinearConjugateGradient:
             )
         f = float(f_raw)
         self.n_evaluations += 1
-        finite = bool(np.isfinite(f) and np.isfinite(g).all())
+        finite = _finite(f, g)
         if finite and f < self._best_f:
             self._best_x = x.copy()
             self._best_f = f
@@ -362,7 +378,7 @@ class NonlinearConjugateGradient:
         self._f, self._g, self._x_evaluated = f, g, True
         self._r = -g
         self._d = self._r.copy()
-        r_norm = float(np.linalg.norm(self._r))
+        r_norm = _norm(self._r)
         self._r_threshold = max(self.tol_grad * r_norm, self.tol_grad_abs)
         self._i = 0
         self._k = 0
@@ -375,7 +391,7 @@ class NonlinearConjugateGradient:
 
     def _probe(self) -> tuple[float, float]:
         """Return (‖d‖, σ) of the line search's secant probe x + σd."""
-        d_norm = float(np.linalg.norm(self._d))
+        d_norm = _norm(self._d)
         sigma = self.sigma0 / d_norm if self.sigma0_is_distance else self.sigma0
         if sigma * d_norm > self._radius:
             sigma = self._radius / d_norm
@@ -434,7 +450,7 @@ class NonlinearConjugateGradient:
         else:
             denom = self._eta_prev - eta
             curvature = -denom / alpha  # (η − η_prev)/α, the secant estimate of dᵀf''d
-            if np.isfinite(curvature) and curvature > 0.0:
+            if math.isfinite(curvature) and curvature > 0.0:
                 step = alpha * eta / denom  # Shewchuk's secant step
             else:
                 step = -np.sign(eta) * _EXPAND * abs(alpha)
@@ -452,7 +468,7 @@ class NonlinearConjugateGradient:
             self._x = x_c + step * d
             self._x_evaluated = False
             self._excursion = max(
-                self._excursion, float(np.linalg.norm(self._x - self._x_line))
+                self._excursion, _norm(self._x - self._x_line)
             )
         self._j = j
         if not (j < self.max_line_search and abs(step) * self._d_norm > self.tol_line_search):
@@ -466,7 +482,7 @@ class NonlinearConjugateGradient:
             x = self._x
             f, g, finite = self._evaluate(x)
         # uphill beyond rounding noise of f (near a minimum f changes below eps·|f|)
-        f_tol = 16.0 * np.finfo(float).eps * abs(self._f_line)
+        f_tol = 16.0 * _EPS * abs(self._f_line)
         rejected = not finite or f > self._f_line + f_tol
         no_progress = False
         if finite and not rejected and f < self._lb_f:
@@ -498,7 +514,7 @@ class NonlinearConjugateGradient:
             self._radius = 0.25 * min(self._radius, self._excursion)
         elif not rejected and self._radius < self.max_step:
             self._radius = min(self.max_step, 2.0 * self._radius)
-        if float(np.linalg.norm(r)) <= self._r_threshold:
+        if _norm(r) <= self._r_threshold:
             self._finish('converged')
         elif self._i >= self.max_iter:
             self._finish('max_iter')

@@ -250,3 +250,21 @@ def test_adapter_runs_equal_with_and_without_the_fast_paths(monkeypatch, split: 
         assert u.tobytes() == v.tobytes()
     assert a.n_evaluations == b.n_evaluations
     assert a.last_objective == b.last_objective
+
+
+def test_ncg_norm_and_finite_helpers_equal_numpy() -> None:
+    from inverse_dynamics_learner import ncg
+
+    rng = np.random.default_rng(10)
+    for n in (1, 3, 26, 100):
+        for scale in (1e-200, 1.0, 1e150, 1e300):
+            v = rng.normal(size=n) * scale
+            assert ncg._norm(v) == float(np.linalg.norm(v))
+            assert ncg._finite(1.0, v) is True
+    big = np.full(4, 1e308)  # finite entries whose sum overflows: the exact check decides
+    assert ncg._finite(0.0, big) is True
+    for bad in (np.nan, np.inf, -np.inf):
+        v = rng.normal(size=5)
+        v[2] = bad
+        assert ncg._finite(0.0, v) is False
+        assert ncg._finite(bad, np.zeros(3)) is False
