@@ -643,10 +643,12 @@ class SogpLearner:
             if j not in self._queued:
                 self._queued[j] = (self.gp.kernels[j], float(self.gp.noise[j]))
 
-    def _replay_residuals(self, rows: np.ndarray, ids: np.ndarray,
+    def _replay_residuals(self, rows: slice | np.ndarray, ids: np.ndarray,
                           theta: np.ndarray | None) -> np.ndarray:
         """
-        Residuals (k, n) N·m of replay rows against the build's prior.
+        Residuals (k, n) N·m of replay rows (a slice or (k,) indices; ids (k,)) against a prior.
+
+        The result may be a view of the buffer (do not write to it).
 
         ``theta`` None: the serving prior (rows older than the last prior swap are recomputed
         from the raw samples); else the adaptive prior with parameters ``theta`` (all rows).
@@ -658,7 +660,7 @@ class SogpLearner:
             return R
         stale = ids < self._prior_fresh_id
         if stale.any():
-            rs = rows[stale]
+            rs = (np.arange(rows.start, rows.stop) if isinstance(rows, slice) else rows)[stale]
             R = R.copy()
             R[stale] = self._rb_t[rs] - self.prior.torques(self._rb_x[rs], theta)
         return R
@@ -740,12 +742,17 @@ class SogpLearner:
         count = min(budget, newest - b.next_id)
         if count > 0:  # only the joints being built: the shadow's other outputs are not used
             ids = np.arange(b.next_id, b.next_id + count, dtype=np.int64)
-            rows = ids % self.replay_size
+            first = b.next_id % self.replay_size
+            # the rows of the ids: a slice (views of the buffer, no gathers) unless they wrap
+            rows: slice | np.ndarray = (slice(first, first + count)
+                                        if first + count <= self.replay_size
+                                        else ids % self.replay_size)
             R = self._replay_residuals(rows, ids, b.theta)
-            if self._rb_m[rows[:, None], b.joint_index].all():  # all labels of those joints
+            if self._rb_m[rows][:, b.joint_index].all():  # all labels of those joints
                 b.shadow.update_batch(self._rb_z[rows], R, ids, outputs=b.joint_index)
             else:  # some joints were stuck: per sample, only the labels that are learned
-                for k, (i, sample_id) in enumerate(zip(rows, ids, strict=True)):
+                for k, (i, sample_id) in enumerate(zip(ids % self.replay_size, ids,
+                                                       strict=True)):
                     for j in b.joints:
                         if self._rb_m[i, j]:
                             b.shadow.update_output(j, self._rb_z[i], float(R[k, j]),

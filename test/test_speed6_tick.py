@@ -268,3 +268,99 @@ def test_ncg_norm_and_finite_helpers_equal_numpy() -> None:
         v[2] = bad
         assert ncg._finite(0.0, v) is False
         assert ncg._finite(bad, np.zeros(3)) is False
+
+
+def _reference_advance_builds(self) -> None:
+    """`SogpLearner._advance_builds` before speed pass 6 (gathers by index arrays)."""
+    if self._build is None:
+        self._build = self._new_build()
+    b = self._build
+    budget = self.rebuild_updates_per_tick
+    while budget > 0 and b.prefix_pos < len(b.prefixes):
+        j = b.prefixes[b.prefix_pos][0]
+        end = b.prefix_pos
+        while end < len(b.prefixes) and end - b.prefix_pos < budget and (
+                b.prefixes[end][0] == j):
+            end += 1
+        chunk = b.prefixes[b.prefix_pos:end]
+        Y = np.zeros((len(chunk), self.n_joints))
+        Y[:, j] = [p[2] for p in chunk]
+        if b.theta is not None:
+            Y[:, j] += self._prior_delta(np.array([p[1] for p in chunk]), b.theta)[:, j]
+        b.shadow.update_batch(np.array([p[1] for p in chunk]), Y,
+                              np.array([p[3] for p in chunk]), outputs=[j])
+        budget -= end - b.prefix_pos
+        b.prefix_pos = end
+    b.next_id = max(b.next_id, self._oldest_replay_id())
+    newest = self.gp.n_observed
+    count = min(budget, newest - b.next_id)
+    if count > 0:
+        ids = np.arange(b.next_id, b.next_id + count, dtype=np.int64)
+        rows = ids % self.replay_size
+        if b.theta is not None:
+            R = self._rb_t[rows] - self.prior.torques(self._rb_x[rows], b.theta)
+        else:
+            R = self._rb_r[rows]
+            if self.adaptive_prior:
+                stale = ids < self._prior_fresh_id
+                if stale.any():
+                    rs = rows[stale]
+                    R = R.copy()
+                    R[stale] = self._rb_t[rs] - self.prior.torques(self._rb_x[rs], None)
+        if self._rb_m[rows[:, None], b.joint_index].all():
+            b.shadow.update_batch(self._rb_z[rows], R, ids, outputs=b.joint_index)
+        else:
+            for k, (i, sample_id) in enumerate(zip(rows, ids, strict=True)):
+                for j in b.joints:
+                    if self._rb_m[i, j]:
+                        b.shadow.update_output(j, self._rb_z[i], float(R[k, j]), int(sample_id))
+        b.next_id += count
+    if b.prefix_pos == len(b.prefixes) and b.next_id >= newest:
+        for j in b.joints:
+            self.gp.install_output(j, b.shadow, j)
+            self.n_swaps[j] += 1
+        if b.theta is not None:
+            self._swap_prior(b.theta)
+        self._build = None
+
+
+@pytest.mark.parametrize('stuck', [0.0, 0.3])
+def test_learner_builds_equal_the_reference_through_wraps_and_prior_refreshes(
+        stuck: float) -> None:
+    # the default learner (adaptive prior, prior refreshes, replay swaps) with a small replay
+    # buffer, so that builds read rows across the ring's wrap and stale rows; with stuck > 0
+    # some labels are not learned (the per-sample path)
+    import types
+
+    from inverse_dynamics_learner.learner_setup import build_learner_component
+    from sim_node.cli import load_run_config
+    from sim_node.scenario import learner_prior
+
+    config = load_run_config(None, ['learner.sogp.replay_size=37',
+                                    'learner.prior_rls.refresh_samples=60',
+                                    f'learner.sogp.stuck_velocity={stuck}'])
+
+    def make():
+        lc = build_learner_component(config['learner'], learner_prior(config),
+                                     report_timing=False)
+        return lc.learner
+
+    fast, ref = make(), make()
+    ref._advance_builds = types.MethodType(_reference_advance_builds, ref)
+    rng = np.random.default_rng(11)
+    t = np.arange(400)[:, None] * 0.01
+    w = np.linspace(0.7, 1.9, 6)[None, :]
+    q, qd, qdd = np.sin(w * t), w * np.cos(w * t), -w * w * np.sin(w * t)
+    tau = 3 * np.sin(q) + 0.5 * qd + 0.1 * rng.normal(size=q.shape)
+    for i in range(400):
+        for lrn in (fast, ref):
+            lrn.observe(q[i], qd[i], qdd[i], tau[i])
+            lrn.tick()
+            if i % 20 == 5:
+                lrn.rebuild()
+        a, b = fast.predict(q[i], qd[i], qdd[i]), ref.predict(q[i], qd[i], qdd[i])
+        assert a[0].tobytes() == b[0].tobytes() and a[1].tobytes() == b[1].tobytes()
+    assert fast.n_swaps.sum() == ref.n_swaps.sum() > 20
+    assert fast.n_prior_refreshes == ref.n_prior_refreshes > 0
+    if stuck:
+        assert fast.n_stuck_labels.sum() > 0
