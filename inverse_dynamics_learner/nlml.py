@@ -231,6 +231,9 @@ class NLMLObjective:
             self._KinvF = self._Linv.T
             self._alpha = np.empty(n)
             self._diag = slice(None, None, n + 1)
+            #: the kernels as entry points for these work arrays' types (no type resolution)
+            (self._sq_dists_k, self._fill_k, self._chol_k, self._trtri_k, self._lauum_k,
+             self._grad_k, self._finite_k) = sogp_kernels.nlml_entries(n == 1)
         self.n_evaluations = 0
         self.last_jitter = 0.0
 
@@ -300,14 +303,14 @@ class NLMLObjective:
         t2 = theta[1:-1]
         Kf = self._Kf
         e = self._e
-        sogp_kernels.ard_neg_sq_dists(self._Xc, t2, e)
+        self._sq_dists_k(self._Xc, t2, e)
         np.exp(e, out=e)
-        sogp_kernels.ard_fill_kernel(e, theta1, Kf)
+        self._fill_k(e, theta1, Kf)
         f = self._factor_compiled(Kf, noise, theta1)
         self._invert_compiled()
         g = np.empty(self.n_params)
-        sogp_kernels.ard_nlml_gradient(self._KinvF, self._alpha, Kf, self._Xc, t2, noise, g)
-        if not (math.isfinite(f) and sogp_kernels.all_finite(g)):
+        self._grad_k(self._KinvF, self._alpha, Kf, self._Xc, t2, noise, g)
+        if not (math.isfinite(f) and self._finite_k(g)):
             raise NotPositiveDefiniteError(
                 'NLML or its gradient is not finite (ill-conditioned K)'
             )
@@ -464,7 +467,7 @@ class NLMLObjective:
         last_info = 0
         for rel in JITTER_LEVELS:
             jitter = rel * scale
-            info = sogp_kernels.chol_solve(Kf, noise + jitter, self._y, A, alpha, potrf, potrs)
+            info = self._chol_k(Kf, noise + jitter, self._y, A, alpha, potrf, potrs)
             if info == 0:
                 break
             last_info = info
@@ -477,14 +480,12 @@ class NLMLObjective:
     def _invert_compiled(self, steps: int = 3) -> None:
         """K⁻¹ from the factor in the work arrays: L⁻¹ (steps & 1: dtrtri), L⁻ᵀL⁻¹ (& 2)."""
         if steps & 1:
-            info = sogp_kernels.triangular_inverse(self._A, self._Linv,
-                                                   sogp_kernels.LAPACK_ADDRESSES[2])
+            info = self._trtri_k(self._A, self._Linv, sogp_kernels.LAPACK_ADDRESSES[2])
             if info != 0:
                 raise NotPositiveDefiniteError(
                     f'inverse from Cholesky failed (LAPACK info={info})')
         if steps & 2:
-            info = sogp_kernels.inverse_from_triangular_inverse(
-                self._Linv, sogp_kernels.LAPACK_ADDRESSES[3])
+            info = self._lauum_k(self._Linv, sogp_kernels.LAPACK_ADDRESSES[3])
             if info != 0:
                 raise NotPositiveDefiniteError(
                     f'inverse from Cholesky failed (LAPACK info={info})')

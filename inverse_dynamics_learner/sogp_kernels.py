@@ -822,6 +822,56 @@ log_params_flags = _jit_plain(_log_params_flags)
 all_finite = _jit_plain(_all_finite)
 
 
+_NLML_ENTRIES: dict[bool, tuple[Any, ...]] = {}
+
+
+def _entry_point(kernel: Any, *example: Any) -> Any:
+    """Return the compiled entry point of ``kernel`` for the types of ``example`` (or kernel)."""
+    try:
+        kernel(*example)  # compiles (or loads) the specialisation for these types
+        return kernel.overloads[tuple(numba.typeof(a) for a in example)].entry_point
+    except Exception:  # noqa: BLE001 - an internal of numba moved: the checked dispatcher
+        return kernel
+
+
+def nlml_entries(single: bool) -> tuple[Any, ...]:
+    """
+    Return the NLML's kernels as compiled entry points for its work arrays' types.
+
+    (ard_neg_sq_dists, ard_fill_kernel, chol_solve, triangular_inverse,
+    inverse_from_triangular_inverse, ard_nlml_gradient, all_finite).  A numba dispatcher
+    resolves the type of every argument on each call (≈ 0.5–1.5 µs per call here); the entry
+    point skips that, so it must get exactly these types: float64 C-contiguous writable arrays
+    (Xc (N, d), θ2 a contiguous slice, the strict lower triangle, K_f, the factor, α, y, g),
+    Python floats and ints, and K⁻¹ as the Fortran-ordered view (C-ordered when N = 1:
+    ``single``), as `NLMLObjective` passes them.  Without numba or the LAPACK kernels: the
+    kernels themselves.
+    """
+    got = _NLML_ENTRIES.get(single)
+    if got is not None:
+        return got
+    kernels = (ard_neg_sq_dists, ard_fill_kernel, chol_solve, triangular_inverse,
+               inverse_from_triangular_inverse, ard_nlml_gradient, all_finite)
+    if not LAPACK_AVAILABLE:
+        return kernels
+    n = 1 if single else 2
+    potrf, potrs, trtri, lauum = LAPACK_ADDRESSES
+    Xc, t2 = np.zeros((n, 2)), np.ones(4)[1:-1]
+    e, Kf = np.ones(n * (n - 1) // 2), np.eye(n)
+    A, Linv, alpha, g = np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(4)
+    got = (
+        _entry_point(ard_neg_sq_dists, Xc, t2, e),
+        _entry_point(ard_fill_kernel, e, 1.0, Kf),
+        _entry_point(chol_solve, Kf, 0.5, np.ones(n), A, alpha, potrf, potrs),
+        _entry_point(triangular_inverse, A, Linv, trtri),
+        _entry_point(inverse_from_triangular_inverse, Linv, lauum),
+        _entry_point(ard_nlml_gradient, Linv.T, alpha, Kf, Xc, t2, 0.1, g),
+        _entry_point(all_finite, g),
+    )
+    _NLML_ENTRIES[single] = got
+    return got
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel once per process on a tiny problem."""
     global _WARM

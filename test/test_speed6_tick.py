@@ -113,7 +113,7 @@ def _same(a: tuple[float, np.ndarray], b: tuple[float, np.ndarray]) -> None:
 
 
 @needs_lapack
-@pytest.mark.parametrize('n,d,seed', [(12, 3, 0), (60, 8, 1), (85, 24, 2)])
+@pytest.mark.parametrize('n,d,seed', [(1, 3, 3), (2, 2, 4), (12, 3, 0), (60, 8, 1), (85, 24, 2)])
 def test_nlml_lapack_path_equals_f2py_path(n: int, d: int, seed: int) -> None:
     X, y = _data(n, d, seed)
     fast, ref = _objective_pair(X, y)
@@ -259,7 +259,8 @@ def test_ncg_norm_and_finite_helpers_equal_numpy() -> None:
     for n in (1, 3, 26, 100):
         for scale in (1e-200, 1.0, 1e150, 1e300):
             v = rng.normal(size=n) * scale
-            assert ncg._norm(v) == float(np.linalg.norm(v))
+            with np.errstate(over='ignore'):  # 1e300: both overflow to inf alike
+                assert ncg._norm(v) == float(np.linalg.norm(v))
             assert ncg._finite(1.0, v) is True
     big = np.full(4, 1e308)  # finite entries whose sum overflows: the exact check decides
     assert ncg._finite(0.0, big) is True
