@@ -93,6 +93,8 @@ from typing import Any
 
 import numpy as np
 
+from . import sogp_kernels
+
 __all__ = ['PHASES', 'NCGResult', 'NonlinearConjugateGradient']
 
 PHASES: tuple[str, ...] = ('initialise', 'line_search_start', 'line_search', 'update', 'finished')
@@ -100,7 +102,6 @@ PHASES: tuple[str, ...] = ('initialise', 'line_search_start', 'line_search', 'up
 
 _EXPAND = 4.0  # step growth factor when the secant model has no minimum
 _EPS = np.finfo(float).eps  # numpy float64, as np.finfo(float).eps
-_add_reduce = np.add.reduce
 
 
 def _norm(v: np.ndarray) -> float:
@@ -112,8 +113,9 @@ def _finite(f: float, g: np.ndarray) -> bool:
     """Return bool(np.isfinite(f) and np.isfinite(g).all()) for a float f, float64 g (n,)."""
     if not math.isfinite(f):
         return False
-    # a finite sum means every entry is finite; else (NaN, inf or an overflow) check exactly
-    return math.isfinite(_add_reduce(g)) or bool(np.isfinite(g).all())
+    if sogp_kernels.LAPACK_AVAILABLE:  # one compiled pass (no temporary, no ufunc dispatch)
+        return bool(sogp_kernels.all_finite(g))
+    return bool(np.isfinite(g).all())
 
 
 @dataclass(frozen=True)

@@ -252,9 +252,14 @@ def test_adapter_runs_equal_with_and_without_the_fast_paths(monkeypatch, split: 
     assert a.last_objective == b.last_objective
 
 
-def test_ncg_norm_and_finite_helpers_equal_numpy() -> None:
+@pytest.mark.parametrize('compiled', [True, False])
+def test_ncg_norm_and_finite_helpers_equal_numpy(monkeypatch, compiled: bool) -> None:
     from inverse_dynamics_learner import ncg
 
+    if compiled and not sogp_kernels.LAPACK_AVAILABLE:
+        pytest.skip('numba not importable')
+    monkeypatch.setattr(sogp_kernels, 'LAPACK_AVAILABLE', compiled and
+                        sogp_kernels.LAPACK_AVAILABLE)
     rng = np.random.default_rng(10)
     for n in (1, 3, 26, 100):
         for scale in (1e-200, 1.0, 1e150, 1e300):
