@@ -925,4 +925,5 @@ def warm_up() -> None:
         ard_nlml_gradient(L2.T, a2, K2, X[:2], w[0], 0.1, np.zeros(d + 2))
         log_params_flags(a2, a2, a2)
         all_finite(a2)
+        nlml_entries(False)  # the NLML's entry points, looked up now (not in a first tick)
     _WARM = True
