@@ -443,7 +443,6 @@ class NLMLObjective:
             )
         return f, g
 
-
     def _factor_phases_compiled(self, Kf: np.ndarray, noise: float, theta1: float, diag: slice,
                                 ) -> Generator[None, None, tuple[float, np.ndarray, np.ndarray]]:
         """
