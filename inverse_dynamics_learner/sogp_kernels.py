@@ -680,9 +680,10 @@ def _lapack_setup() -> tuple[tuple[int, int, int, int] | None, Any, Any, Any, An
     if numba is None:
         return (None, None, None, None, None)
     try:
-        from llvmlite import ir
         from numba.core import cgutils
         from numba.extending import get_cython_function_address, intrinsic
+
+        ir = cgutils.ir  # numba's LLVM IR builder (llvmlite, which numba brings) as numba uses it
 
         addresses = tuple(
             int(get_cython_function_address('scipy.linalg.cython_lapack', name))
