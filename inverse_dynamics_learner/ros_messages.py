@@ -40,6 +40,13 @@ order, mapping joints **by name**. A malformed message raises :class:`MessageErr
 ``ValueError``) whose ``reason`` is a short machine-readable code, and nothing is returned
 partially.
 
+Importing this module installs a ``points`` data descriptor and a ``__getstate__`` on the
+rosbags ``trajectory_msgs/msg/JointTrajectory`` class (shared by every rosbags store of the
+process): a trajectory from :func:`joint_trajectory` makes its point objects only when
+``points`` is first read (the parser and the CDR writer read its (K, n) arrays). Every other
+JointTrajectory behaves as before; a built one reads, compares, copies and pickles as the
+constructors' message, except that ``vars(msg)`` has no ``points`` until the field is read.
+
 Example::
 
     msg = joint_state(1_000_000, ["joint_1", "joint_2"], q, qd, tau)
