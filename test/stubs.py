@@ -64,3 +64,23 @@ def general_parse_joint_trajectory(msg, names, require):
         return rm.parse_joint_trajectory(msg, names, require=require)
     finally:
         rm._parse_trajectory_fast = saved
+
+
+def step_feedforward_model(ctrl, want, now, k):
+    """
+    Step a controller at ``now`` (ns) and check its feedforward store against a dict model.
+
+    ``want`` maps point times (ns) to efforts (n,) of the feedforward received so far; the
+    controller must use the point of ``now`` (bit for bit) when there is one, and its store must
+    then hold exactly the later points, its lower bound at or below them. Returns the model's
+    remaining points (later than now). ``k`` labels a failing step.
+    """
+    ctrl.update(now)
+    used = want.pop(now, None)
+    assert (ctrl.last_tau_ff is None) == (used is None), k
+    if used is not None:
+        assert ctrl.last_tau_ff.tobytes() == used.tobytes()
+    want = {t: e for t, e in want.items() if t > now}
+    assert set(ctrl._ff) == set(want), k
+    assert ctrl._ff_oldest is None if not want else ctrl._ff_oldest <= min(want), k
+    return want

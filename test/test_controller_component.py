@@ -43,6 +43,7 @@ from sim_node.run_job import run_closed_loop
 from sim_node.simulator import PumaSimulator
 from sim_node.trajectories import asterisk_joint_trajectory, JointTrajectory
 from sim_node.worlds import override_strings
+from stubs import step_feedforward_model
 
 NAMES = list(JOINT_NAMES)
 
@@ -200,11 +201,4 @@ def test_feedforward_store_keeps_exactly_the_future_points(short_trajectory):
                 stamp, NAMES, offs, np.zeros((10, 6)), efforts=eff))
             for t, e in zip((stamp + offs).tolist(), eff, strict=True):
                 want[t] = e
-        ctrl.update(now)
-        used = want.pop(now, None)
-        assert (ctrl.last_tau_ff is None) == (used is None), k
-        if used is not None:
-            assert ctrl.last_tau_ff.tobytes() == used.tobytes()
-        want = {t: e for t, e in want.items() if t > now}
-        assert set(ctrl._ff) == set(want), k
-        assert ctrl._ff_oldest is None if not want else ctrl._ff_oldest <= min(want)
+        want = step_feedforward_model(ctrl, want, now, k)

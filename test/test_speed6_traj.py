@@ -47,7 +47,7 @@ from sim_node.controller_component import ControllerComponent
 from sim_node.controllers import PD_KD, PD_KP
 from sim_node.puma560 import build_model, default_puma560, JOINT_NAMES
 from sim_node.trajectories import asterisk_joint_trajectory
-from stubs import general_parse_joint_trajectory
+from stubs import general_parse_joint_trajectory, step_feedforward_model
 
 NS = 10**9
 ALL = ('positions', 'velocities', 'accelerations', 'efforts')
@@ -446,13 +446,7 @@ def test_feedforward_store_bound_on_and_off_the_grid(seed):
                 stamp, names, offs, traj.q[:10], efforts=eff))
             for t, e in zip((stamp + offs).tolist(), eff, strict=True):
                 want[t] = e
-        ctrl.update(now)
-        used = want.pop(now, None)
-        assert (ctrl.last_tau_ff is None) == (used is None), k
-        if used is not None:
-            assert ctrl.last_tau_ff.tobytes() == used.tobytes()
-        want = {t: e for t, e in want.items() if t > now}
-        assert set(ctrl._ff) == set(want), k
+        want = step_feedforward_model(ctrl, want, now, k)
         if want:
             assert now < ctrl._ff_oldest <= min(want) or ctrl._ff_oldest == min(want), k
         else:
