@@ -280,7 +280,15 @@ class NLMLObjective:
         except NotPositiveDefiniteError:
             if self.raise_on_failure:
                 raise
-            return float('inf'), np.full(self.n_params, np.nan)
+            return self._failure()
+        return self._with_prior(lp, f, g)
+
+    def _failure(self) -> tuple[float, np.ndarray]:
+        """Return the value of a failed evaluation (not raised): (inf, NaN gradient (P+1,))."""
+        return float('inf'), np.full(self.n_params, np.nan)
+
+    def _with_prior(self, lp: np.ndarray, f: float, g: np.ndarray) -> tuple[float, np.ndarray]:
+        """Return (f, g) of the likelihood plus the hyperparameter prior's, if there is one."""
         if self.prior is not None:
             fp, gp = self.prior(lp)
             f += fp
@@ -289,15 +297,7 @@ class NLMLObjective:
 
     def _evaluate_direct(self, lp: np.ndarray, extreme: bool) -> tuple[float, np.ndarray]:
         """`_evaluate` + `_evaluate_compiled` + `_factor_phases_compiled` without the yields."""
-        if extreme:
-            with np.errstate(over='ignore', under='ignore', invalid='ignore'):
-                theta = np.exp(lp)
-            if not np.isfinite(theta).all():
-                raise NotPositiveDefiniteError(
-                    f'log_params {lp} overflow exp(); the covariance is not representable'
-                )
-        else:  # |lp| <= 708: exp neither overflows nor underflows
-            theta = np.exp(lp)
+        theta = self._theta(lp, extreme)
         theta1 = float(theta[0])
         noise = float(theta[-1])
         t2 = theta[1:-1]
@@ -335,22 +335,31 @@ class NLMLObjective:
         except NotPositiveDefiniteError:
             if self.raise_on_failure:
                 raise
-            return float('inf'), np.full(self.n_params, np.nan)
-        if self.prior is not None:
-            fp, gp = self.prior(lp)
-            f += fp
-            g = g + gp
-        return f, g
+            return self._failure()
+        return self._with_prior(lp, f, g)
 
-    def _evaluate(self, lp: np.ndarray) -> Generator[None, None, tuple[float, np.ndarray]]:
+    @staticmethod
+    def _theta(lp: np.ndarray, extreme: bool = True) -> np.ndarray:
+        """
+        Return θ = exp(lp); NotPositiveDefiniteError if an entry overflows.
+
+        ``extreme`` False: no entry can over- or underflow (|lp| <= 708), so no guard and no
+        check are needed.
+        """
+        if not extreme:
+            return np.exp(lp)
         with np.errstate(over='ignore', under='ignore', invalid='ignore'):
             theta = np.exp(lp)
-        theta1 = float(theta[0])
-        noise = float(theta[-1])
         if not np.isfinite(theta).all():
             raise NotPositiveDefiniteError(
                 f'log_params {lp} overflow exp(); the covariance is not representable'
             )
+        return theta
+
+    def _evaluate(self, lp: np.ndarray) -> Generator[None, None, tuple[float, np.ndarray]]:
+        theta = self._theta(lp)
+        theta1 = float(theta[0])
+        noise = float(theta[-1])
         n = self.n
         diag = slice(None, None, n + 1)
         if self.compiled:
