@@ -287,11 +287,7 @@ class SparseOnlineGPBank:
         stamp = self.n_observed
         if not self.compiled:
             self._update(slice(None), x[None, :], y, stamp)
-        elif sogp_kernels.update_one(
-                self._alpha, self._C, self._Q, self._bv, self._target, self._active, self._stamp,
-                self._size, self._amp, self._w, self._noise, x, y, stamp, self._all,
-                self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
-                True, self._k, self._ck, self._qk, self._stats, self._col):
+        elif self._update_one(x, y, stamp, self._all, True):
             self._recover_compiled(slice(None), x[None, :], y, stamp)
         self.n_observed += 1
         if self.n_observed % self._check_period == 0:  # one output per check: bounded cost
@@ -706,17 +702,24 @@ class SparseOnlineGPBank:
         if self.compiled and x.shape[0] == 1:
             j0 = 0 if sl.start is None else sl.start
             j1 = self.n_outputs if sl.stop is None else sl.stop
-            outs = self._all[j0:j1]
-            st = sogp_kernels.update_one(
-                self._alpha, self._C, self._Q, self._bv, self._target, self._active, self._stamp,
-                self._size, self._amp, self._w, self._noise, np.ascontiguousarray(x[0]),
-                np.ascontiguousarray(y), stamp, outs,
-                self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
-                retry, self._k, self._ck, self._qk, self._stats, self._col)
-            if st:
+            if self._update_one(np.ascontiguousarray(x[0]), np.ascontiguousarray(y), stamp,
+                                self._all[j0:j1], retry):
                 self._recover_compiled(sl, x, y, stamp)
             return
         return self._update_numpy(sl, x, y, stamp, retry)
+
+    def _update_one(self, x: np.ndarray, y: np.ndarray, stamp: int, outs: np.ndarray,
+                    retry: bool) -> bool:
+        """
+        Run the compiled update of outputs ``outs`` with x (d,), y (len(outs),) C-contiguous.
+
+        Returns True if the kernel refused the sample (σ² and γ in ``_stats``: recover it).
+        """
+        return bool(sogp_kernels.update_one(
+            self._alpha, self._C, self._Q, self._bv, self._target, self._active, self._stamp,
+            self._size, self._amp, self._w, self._noise, x, y, stamp, outs,
+            self.tolerance, self.max_basis, self.duplicate_tolerance, _VAR_FLOOR, _NEG_TOL,
+            retry, self._k, self._ck, self._qk, self._stats, self._col))
 
     def _recover_compiled(self, sl: slice, x: np.ndarray, y: np.ndarray, stamp: int) -> None:
         """After the update kernel refused a sample (stats hold σ² and γ): ``_recover`` it."""
