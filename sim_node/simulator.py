@@ -580,9 +580,7 @@ class PumaSimulator:
             raise ValueError(f'tau must have shape ({self.n},) N·m, got {cmd.shape}')
         if not math.isfinite(sum(cmd.tolist())) and not np.all(np.isfinite(cmd)):
             raise ValueError(f'tau must be finite, got {cmd.tolist()}')
-        if self._compiled:
-            return self._step_fused(cmd) if self._fusable else self._step_compiled(cmd)
-        return self._step_numpy(cmd)
+        return self._step_checked(cmd)
 
     def step_valid(self, tau: np.ndarray) -> SimState:
         """
@@ -594,9 +592,13 @@ class PumaSimulator:
         if self._diverged is not None:
             raise SimulationDivergedError(f'simulation already diverged: {self._diverged}; '
                                           'call reset()')
+        return self._step_checked(tau)
+
+    def _step_checked(self, cmd: np.ndarray) -> SimState:
+        """One step of a checked command (float64 (n,) N·m, finite) on the configured path."""
         if self._compiled:
-            return self._step_fused(tau) if self._fusable else self._step_compiled(tau)
-        return self._step_numpy(tau)
+            return self._step_fused(cmd) if self._fusable else self._step_compiled(cmd)
+        return self._step_numpy(cmd)
 
     def _step_numpy(self, cmd: np.ndarray) -> SimState:
         """Run the numpy path of `step` (``cmd`` checked, float64 (n,) N·m)."""
@@ -612,7 +614,7 @@ class PumaSimulator:
         friction, tau_f, tau_net = self.friction, self._tau_f, self._tau_net
         qdd_true = None
         if self._stick_slip:
-            qdd_true = self._stick_slip_substeps(tau_applied)
+            qdd_true = self._stick_slip_substeps_py(tau_applied)
         else:
             for _ in range(self.substeps):
                 if friction is not None:
@@ -703,7 +705,7 @@ class PumaSimulator:
         tau_f, tau_net = self._tau_f, self._tau_net
         # clamp + noise + ripple and the first substep's friction in one kernel, then per
         # substep one ABA and one kernel (event rule, integration, the next substep's
-        # friction): the kernels of `_stick_slip_substeps`, fused, in the same order
+        # friction): the substeps of `_stick_slip_substeps_py` as kernels, in the same order
         if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
             cmd = cmd.copy()
         self._k_actuate(cmd, self._lower, self._upper, noise, use_noise, r, self._ripple_amp,
@@ -809,12 +811,8 @@ class PumaSimulator:
         if rc == -1:
             self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
             rc = p_finish(qdd, stuck, True, out, qm, qdm, w, c, f, sc)
-        self._step += 1
-        t = self._step * self.dt
         if rc == -2:  # near or beyond a bound: the exact check, then the rest of the step
-            if not (math.hypot(*qd.tolist()) < self.max_velocity
-                    and math.hypot(*q.tolist()) < self.max_position):
-                self._diverge(t, q, qd, out[1])
+            t = self._end_step(q, qd, out[1])
             out[2] = q
             out[3] = qd
             if sensing:
@@ -822,6 +820,8 @@ class PumaSimulator:
                               self.encoder_resolution, self._drive_velocity, self._q_counted,
                               self._v_filtered, self._keep, self._vel_gain, qm, qdm)
         else:
+            self._step += 1
+            t = self._step * self.dt
             self._ripple_ready = use_ripple
         out.setflags(write=False)
         qdd_true.setflags(write=False)
@@ -831,21 +831,8 @@ class PumaSimulator:
         if not sensing:
             qm, qdm = q_new, qd_new
         effort = tau_command if commanded else tau_applied
-        st = _new_object(SimState)
-        s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = _STATE_SETTERS
-        s0(st, t)
-        s1(st, self._step)
-        s2(st, q_new)
-        s3(st, qd_new)
-        s4(st, qm)
-        s5(st, qdm)
-        s6(st, qdd_true)
-        s7(st, tau_applied)
-        s8(st, q_start)
-        s9(st, qd_start)
-        s10(st, tau_command)
-        s11(st, effort)
-        self._state = st
+        self._state = st = _make_state(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
+                                       tau_applied, q_start, qd_start, tau_command, effort)
         return st
 
     def _mass_diagonal(self, q: np.ndarray) -> list[float]:
@@ -856,16 +843,13 @@ class PumaSimulator:
             self._m_diag_step = self._step
         return self._m_diag
 
-    def _stick_slip_substeps(self, tau_applied: np.ndarray) -> np.ndarray:
-        """
-        Integrate one step with stick-slip friction (event rule, class docstring); q̈₀.
-
-        The numpy path of `step`; `_step_compiled` runs the same substeps on the kernels.
-        """
-        return self._stick_slip_substeps_py(tau_applied)
-
     def _stick_slip_substeps_py(self, tau_applied: np.ndarray) -> np.ndarray:
-        """Python reference of the substeps (without numba; `_step_compiled` is tested on it)."""
+        """
+        Integrate one step with stick-slip friction (event rule, class docstring); return q̈₀.
+
+        The numpy path of `step` and the reference of the compiled steps' substeps (tests
+        compare them).
+        """
         # Scalar Python per joint: for 6 joints far cheaper than a dozen numpy calls.
         q, qd, buf = self._q, self._qd, self._qdd
         model, data, h = self.model, self.data, self.h
