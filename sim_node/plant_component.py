@@ -199,15 +199,8 @@ class PlantComponent:
                     f'now_ns must advance by one period ({self.period_ns} ns): got {now_ns} '
                     f'after {last}'
                 )
-            latency = self.command_latency_steps
-            if latency:  # (`_apply_due_commands(last)` inline)
-                pending = self._pending
-                delay = latency * self.period_ns
-                due = last - delay
-                while pending and pending[0][0] <= due:
-                    received, self._command = pending.popleft()
-                    # the timeout counts from the time the command takes effect
-                    self._command_time_ns = received + delay
+            if self.command_latency_steps:
+                self._apply_due_commands(last)
             # the current command (`_current_command`'s common case inline: a fresh command)
             received = self._command_time_ns
             if received is not None and now_ns - received <= self.command_timeout_ns:
