@@ -519,9 +519,12 @@ class _ChunkedWriter:
 _COMPRESSIONS = ('zstd', 'lz4', 'none')
 
 
+_TIME_LIMIT = 2**63  # log and publish times are in [0, 2**63) ns
+
+
 def _check_time(value: Any, argname: str) -> int:
     if type(value) is int:
-        if 0 <= value < 2**63:
+        if 0 <= value < _TIME_LIMIT:
             return value
     elif not isinstance(value, bool) and hasattr(value, '__index__'):
         return _check_time(int(value), argname)
@@ -627,7 +630,7 @@ class McapRecorder:
         ch = self._channels.get(topic)
         if ch is None:
             raise ValueError(f'topic must be one of {sorted(self._channels)}, got {topic!r}')
-        t = log_time_ns if type(log_time_ns) is int and log_time_ns >= 0 \
+        t = log_time_ns if type(log_time_ns) is int and 0 <= log_time_ns < _TIME_LIMIT \
             else _check_time(log_time_ns, 'log_time_ns')
         if t < ch.last_ns:
             raise ValueError(f'log_time_ns for {topic} went backwards: {t} < {ch.last_ns}')
@@ -643,7 +646,8 @@ class McapRecorder:
         """
         ch = self._channels.get(topic)
         if (publish_time_ns is None and ch is not None and type(log_time_ns) is int
-                and ch.last_ns <= log_time_ns and 0 <= log_time_ns and not self._closed
+                and ch.last_ns <= log_time_ns and 0 <= log_time_ns < _TIME_LIMIT
+                and not self._closed
                 and getattr(msg, '__msgtype__', None) == ch.typename):
             # the common case in one piece (the checks below pass): serialise and append
             t = log_time_ns
@@ -682,6 +686,76 @@ class McapRecorder:
             raise ValueError(f'msg for {topic} must be a {ch.typename}, got {got}')
         data = ch.serialize(msg)
         self._append(ch, t, data, publish_time_ns)
+
+    def write_many(self, items: Iterable[tuple[str, Any, int]]) -> None:
+        """
+        Write each (topic, msg, log_time_ns) of ``items`` in order, as :meth:`write` would.
+
+        The same file bytes, checks and errors as ``for t, m, ns in items: write(t, m, ns)``:
+        ``items`` is consumed one message at a time, so when a message is refused
+        (ValueError: unknown topic, a message of another type, a bad or decreasing time,
+        or a closed recorder) the messages before it are written, nothing of it, and an
+        iterator passed in is left just past it (``Runner.flush_recording`` keeps the rest
+        queued).  The common message (a known topic, a message of its type, a time not
+        before any written one, an open chunk) is appended in one loop with the writer's
+        state held in locals; anything else goes through :meth:`write`.
+        """
+        it = iter(items)
+        if self._closed:
+            for topic, msg, t in it:
+                self.write(topic, msg, t)  # (raises at the first one)
+            return
+        w = self._writer
+        channels = self._channels
+        cindex = w._chunk_index
+        counts = w._counts
+        limit = w._chunk_size
+        pack = _MESSAGE_HEAD.pack
+        chunk = w._chunk
+        end = w._end_ns  # the latest log time written (also the open chunk's end time)
+        n = 0  # messages appended since the writer's state was last stored
+        try:
+            for topic, msg, t in it:
+                ch = channels.get(topic)
+                if (ch is None or type(t) is not int or not end <= t < _TIME_LIMIT
+                        or not chunk or getattr(msg, '__msgtype__', None) != ch.typename):
+                    # anything unusual, the first message and the first of a chunk: the
+                    # general path, with the writer's state stored before and read after
+                    if n:
+                        w._chunk_end_ns = w._end_ns = self._end_ns = end
+                        w._message_count += n
+                        n = 0
+                    self.write(topic, msg, t)
+                    chunk = w._chunk
+                    cindex = w._chunk_index
+                    end = w._end_ns
+                    continue
+                # (t >= every written log time: the topic's last time, 0, the chunk's end)
+                data = ch.serialize(msg)
+                ch.last_ns = t
+                seq = ch.count = ch.count + 1
+                cid = ch.id
+                index = cindex.get(cid)
+                if index is None:
+                    cindex[cid] = [t, len(chunk)]
+                else:
+                    index += (t, len(chunk))
+                chunk += pack(_OP_MESSAGE, 22 + len(data), cid, seq, t, t)
+                chunk += data
+                end = t
+                n += 1
+                counts[cid] += 1
+                if len(chunk) >= limit:
+                    w._chunk_end_ns = w._end_ns = self._end_ns = end
+                    w._message_count += n
+                    n = 0
+                    w.flush()
+                    chunk = w._chunk
+                    cindex = w._chunk_index
+        finally:
+            if n:
+                w._chunk_end_ns = w._end_ns = self._end_ns = end
+                w._message_count += n
 
     def write_serialized(self, topic: str, data: bytes | memoryview, log_time_ns: int,
                          publish_time_ns: int | None = None) -> None:

@@ -173,8 +173,11 @@ class Runner:
         self._pending = []
         t0 = time.perf_counter()
         write = self._recorder.write  # (messages are only queued while there is a recorder)
+        write_many = getattr(self._recorder, 'write_many', None)  # (McapRecorder's batch path)
         rest = iter(pending)
         try:
+            if write_many is not None:
+                write_many(rest)  # (consumes `rest` as the loop below does)
             for topic, msg, log_time in rest:
                 write(topic, msg, log_time)
         finally:  # a message the recorder refused is dropped; the ones after it stay queued
