@@ -1190,26 +1190,71 @@ def _duration_pairs(times: np.ndarray) -> np.ndarray:
     return pairs
 
 
+# Plans of `_cdr_points_from_blocks` by (pos & 7, K, the four blocks' shapes or None):
+# (template, the four fields' float64 indices (K, n) or None, u32 index, pos & 7, size)
+_POINTS_PLANS: dict[tuple[Any, ...], tuple[Any, ...]] = {}
+
+
+def _points_plan(key: tuple[Any, ...]) -> tuple[Any, ...]:
+    """Return (and cache) the plan of `_cdr_points_from_blocks` for ``key`` (see above)."""
+    phase, k, *shapes = key
+    for shape in shapes:
+        if shape is not None and (len(shape) != 2 or shape[0] != k):
+            raise _NotFastError
+    counts = tuple(0 if shape is None else shape[1] for shape in shapes)
+    template, f64_idx, u32_idx, end = _cdr_points_layout(phase, k, counts)
+    fields: list[np.ndarray | None] = []
+    at = 0
+    for shape in shapes:  # (f64_idx: field by field, each in the (K, n) order of its block)
+        if shape is None:
+            fields.append(None)
+            continue
+        fields.append(f64_idx[at:at + k * shape[1]].reshape(shape))
+        at += k * shape[1]
+    plan = (template, *fields, u32_idx, phase, end)
+    if len(_POINTS_PLANS) >= 64:
+        _POINTS_PLANS.clear()
+    _POINTS_PLANS[key] = plan
+    return plan
+
+
 def _cdr_points_from_blocks(pos: int, points: list[Any] | None,
                             blocks: tuple[Any, ...], times: np.ndarray | None = None) -> bytes:
     """
     CDR of the points of a message from `joint_trajectory`, from their (K, n) arrays.
 
     The time_from_start values come from ``points`` (once made, they may have been changed),
-    or, with ``points`` None (never made), from ``times`` (K,) ns.  One template copy and two
-    indexed writes (the values as float64, the times as uint32 pairs).
+    or, with ``points`` None (never made), from ``times`` (K,) ns.  One template copy and one
+    indexed write per field (float64) and for the times (uint32 pairs), with the layout's
+    plan cached by (pos & 7, K, the blocks' shapes).
     """
     k = len(points) if points is not None else times.shape[0]  # type: ignore[union-attr]
-    counts = tuple(0 if b is None else b.shape[1] for b in blocks)
-    present = [b for b in blocks if b is not None]
-    for b in present:
-        if b.dtype is not _F64 or b.shape[0] != k:
-            raise _NotFastError
-    phase = pos & 7
-    template, f64_idx, u32_idx, end = _cdr_points_layout(phase, k, counts)
+    bp, bv, ba, be = blocks
+    key = (pos & 7, k, None if bp is None else bp.shape, None if bv is None else bv.shape,
+           None if ba is None else ba.shape, None if be is None else be.shape)
+    plan = _POINTS_PLANS.get(key)
+    if plan is None:
+        plan = _points_plan(key)
+    template, ip, iv, ia, ie, u32_idx, phase, end = plan
     out = template.copy()
-    if present:
-        out.view(np.float64)[f64_idx] = np.concatenate(present, axis=None)
+    values = out.view(np.float64)
+    f64 = _F64
+    if bp is not None:
+        if bp.dtype is not f64:
+            raise _NotFastError
+        values[ip] = bp
+    if bv is not None:
+        if bv.dtype is not f64:
+            raise _NotFastError
+        values[iv] = bv
+    if ba is not None:
+        if ba.dtype is not f64:
+            raise _NotFastError
+        values[ia] = ba
+    if be is not None:
+        if be.dtype is not f64:
+            raise _NotFastError
+        values[ie] = be
     if points is None:
         pairs = _duration_pairs(times)  # type: ignore[arg-type]
     else:

@@ -298,3 +298,83 @@ def test_runner_hands_batches_to_write_many_like_each_write(tmp_path: Path, ever
     assert errors[0] == errors[1] and len(errors[0]) == 1
     assert paths[0].read_bytes() == paths[1].read_bytes()
     assert summarize(paths[1]).message_count == len(items) - 1
+
+
+def _outcome(fn, msg):
+    """Return ('ok', bytes) or ('error', exception type) of fn(msg)."""
+    try:
+        return 'ok', bytes(fn(msg))
+    except Exception as exc:  # noqa: BLE001 - the type is what is compared
+        return 'error', type(exc)
+
+
+def _traj(rng, k, counts, frame_id='', names=NAMES, t0=0):
+    """Return a builder-made trajectory with K points and ``counts`` values per field."""
+    arrays = [None if n is None else rng.standard_normal((k, n)) for n in counts]
+    times = np.sort(rng.integers(0, 5 * 10**9, size=k)) if k else np.zeros(0, np.int64)
+    return rm.joint_trajectory(t0, names, times, *arrays, frame_id=frame_id)
+
+
+_SHAPES = [(20, (6, 6, 6, None)), (20, (6, 6, 6, 6)), (10, (6, 6, None, None)),
+           (1, (6, None, None, None)), (3, (4, 4, 4, 4)), (7, (5, 5, 5, 5)),
+           (4, (None, 3, None, 3)), (2, (1, 1, 1, 1)), (2, (6, 6, 6, 6))]
+
+
+@pytest.mark.parametrize('frame_id', ['', 'abcd', 'base_link'])
+@pytest.mark.parametrize('prefix', ['j', 'jnt', 'joint_'])  # (the points start at 0 or 4 mod 8)
+def test_trajectory_cdr_equals_rosbags_for_shapes_and_phases(frame_id, prefix):
+    rng = np.random.default_rng(len(frame_id))
+    for _round in range(2):  # plans made, then reused
+        for k, counts in _SHAPES:
+            names = [f'{prefix}{i}' for i in range(max(n or 0 for n in counts))]
+            msg = _traj(rng, k, counts, frame_id, names)
+            lazy = bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY))  # points never made
+            assert lazy == bytes(rm.cdr_serializer(rm.JOINT_TRAJECTORY)(msg))
+            assert lazy == _rosbags(msg)  # (rosbags reads the points: made now)
+            assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == lazy  # made points
+
+
+def test_trajectory_cdr_follows_edits_of_made_points_and_blocks():
+    rng = np.random.default_rng(5)
+    msg = _traj(rng, 20, (6, 6, 6, None))
+    msg.points[3].time_from_start.sec = 7  # (the durations are read from the points)
+    msg.points[4].positions[2] = 42.0  # a row view of the block: the block shows it
+    assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == _rosbags(msg)
+    msg.points[5].velocities = np.arange(6.0)  # replaced: the general writer
+    assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == _rosbags(msg)
+    big = _traj(rng, 3, (6, None, None, None))
+    big.points[1].time_from_start.sec = 2**31  # out of int32: rosbags' error
+    with pytest.raises(Exception) as want:
+        _rosbags(big)
+    with pytest.raises(want.type):
+        rm.serialize_cdr(big, rm.JOINT_TRAJECTORY)
+
+
+@pytest.mark.parametrize('edit', [
+    lambda b: b[1].astype(np.float32), lambda b: b[1].astype(np.int64),
+    lambda b: b[1][:, :3].copy(), lambda b: b[1][:, 1:4], lambda b: b[1][:4],
+    lambda b: b[1][0],
+], ids=['float32', 'int64', 'other n', 'column slice', 'other K', '1-D'])
+def test_trajectory_odd_blocks_follow_the_points_they_make(edit):
+    rng = np.random.default_rng(9)
+    msg = _traj(rng, 5, (6, 6, None, None))
+    lazy = rm._lazy_blocks(msg)
+    blocks = list(lazy[1])
+    blocks[1] = edit(blocks)  # (the builder never does this: a second opinion)
+    lazy[1] = tuple(blocks)
+    if blocks[1].ndim != 2 or blocks[1].shape[0] != 5:
+        with pytest.raises(Exception):  # noqa: B017 - not writable: some error, no bytes
+            rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)
+        return
+    lazy_outcome = _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_TRAJECTORY), msg)
+    want = _outcome(_rosbags, msg)  # of the points made from the odd block
+    assert lazy_outcome == want
+    assert _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_TRAJECTORY), msg) == want
+
+
+def test_trajectory_times_beyond_int32_seconds_follow_rosbags():
+    rng = np.random.default_rng(4)
+    msg = _traj(rng, 3, (6, None, None, None))
+    msg._idl_point_blocks[0] = np.array([0, 1, 2**31 * 10**9], dtype=np.int64)
+    assert _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_TRAJECTORY), msg) == \
+        _outcome(_rosbags, msg)
