@@ -97,6 +97,7 @@ from rosbags.typesys import get_types_from_idl, get_types_from_msg, get_typestor
 
 from .ros_messages import (
     cdr_serializer,
+    cdr_writers,
     CLOCK,
     DIAGNOSTIC_ARRAY,
     FLOAT64_MULTIARRAY,
@@ -306,12 +307,15 @@ class _DirectSink:
 
 
 class _ChannelState:
-    __slots__ = ('count', 'id', 'last_ns', 'serialize', 'typename')
+    __slots__ = ('count', 'fallback', 'fast', 'general', 'id', 'last_ns', 'serialize',
+                 'typename')
 
     def __init__(self, channel_id: int, typename: str) -> None:
         self.id = channel_id
         self.typename = typename
         self.serialize = cdr_serializer(typename)  # `serialize_cdr` bound to the type
+        # (the two writers behind it, which `write_many` calls directly)
+        self.fast, self.general, self.fallback = cdr_writers(typename)
         self.last_ns = -1
         self.count = 0
 
@@ -731,7 +735,16 @@ class McapRecorder:
                     end = w._end_ns
                     continue
                 # (t >= every written log time: the topic's last time, 0, the chunk's end)
-                data = ch.serialize(msg)
+                fast = ch.fast  # (`ch.serialize` without the call in between)
+                if fast is None:
+                    data = ch.general(msg)
+                else:
+                    try:
+                        data = fast(msg)
+                    except ch.fallback:  # (evaluated only when raised)
+                        data = ch.general(msg)
+                    if type(data) is not bytes:
+                        data = b''.join(data)
                 ch.last_ns = t
                 seq = ch.count = ch.count + 1
                 cid = ch.id

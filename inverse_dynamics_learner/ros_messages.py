@@ -83,6 +83,7 @@ __all__ = [
     'ParsedTrajectory',
     'MessageError',
     'cdr_serializer',
+    'cdr_writers',
     'clock',
     'deserialize',
     'diagnostic_array',
@@ -1396,6 +1397,25 @@ def cdr_serializer(typename: str) -> Callable[[Any], bytes | memoryview]:
         except _FALLBACK_ERRORS:
             return general(msg, typename, little_endian=True)
     return serialize_fast
+
+
+def cdr_writers(typename: str) -> tuple[Callable[[Any], Any] | None,
+                                        Callable[[Any], bytes | memoryview],
+                                        tuple[type[Exception], ...]]:
+    """
+    Return (fast, general, errors): the two writers behind :func:`cdr_serializer`.
+
+    ``fast(msg)`` (None for a type without one) gives the CDR bytes or a list of their parts,
+    or raises one of ``errors`` for a message it cannot write; ``general(msg)`` is rosbags'
+    serialiser.  ``fast`` if it returns, else ``general``, is what ``cdr_serializer``
+    gives (the recorder's batch loop calls them without the bound function in between).
+    """
+    cdr_serializer(typename)  # (checks the type, generates its codecs)
+    general = TYPESTORE.serialize_cdr
+
+    def serialize(msg: Any) -> bytes | memoryview:
+        return general(msg, typename, little_endian=True)
+    return _FAST_CDR.get(typename), serialize, _FALLBACK_ERRORS
 
 
 def deserialize(data: bytes | bytearray | memoryview, typename: str) -> Any:

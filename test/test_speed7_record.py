@@ -378,3 +378,34 @@ def test_trajectory_times_beyond_int32_seconds_follow_rosbags():
     msg._idl_point_blocks[0] = np.array([0, 1, 2**31 * 10**9], dtype=np.int64)
     assert _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_TRAJECTORY), msg) == \
         _outcome(_rosbags, msg)
+
+
+def _via_writers(msg):
+    fast, general, errors = rm.cdr_writers(msg.__msgtype__)
+    if fast is None:
+        return bytes(general(msg))
+    try:
+        data = fast(msg)
+    except errors:
+        return bytes(general(msg))
+    return data if type(data) is bytes else b''.join(data)
+
+
+def test_cdr_writers_give_what_the_bound_serialiser_gives():
+    rng = np.random.default_rng(12)
+    f32 = rm.joint_state(3, NAMES, np.zeros(6))
+    f32.position = f32.position.astype(np.float32)
+    tuple_names = rm.joint_state(3, NAMES, np.ones(6))
+    tuple_names.name = tuple(tuple_names.name)
+    overflow = rm.clock(0)
+    overflow.clock.sec = 2**31
+    listed = rm.float64_multiarray(np.arange(3.0))
+    listed.data = [1.0, 2.0]
+    msgs = [rm.joint_state(5, NAMES, *rng.standard_normal((3, 6))), f32, tuple_names,
+            rm.clock(123), overflow, rm.float64_multiarray(np.arange(4.0)), listed,
+            _traj(rng, 20, (6, 6, 6, None)), rm.diagnostic_array(1, 'l', 'h', {'a': 2})]
+    for msg in msgs:
+        assert _outcome(_via_writers, msg) == _outcome(rm.cdr_serializer(msg.__msgtype__), msg)
+    assert rm.cdr_writers(rm.DIAGNOSTIC_ARRAY)[0] is None
+    with pytest.raises(ValueError, match='typename must be a ROS 2 Jazzy message type'):
+        rm.cdr_writers('pkg/msg/Nope')
