@@ -740,11 +740,11 @@ class McapRecorder:
                     data = ch.general(msg)
                 else:
                     try:
-                        data = fast(msg)
+                        data = fast(msg)  # (bytes, or a list of their parts)
+                        if type(data) is not bytes:
+                            data = b''.join(data)
                     except ch.fallback:  # (evaluated only when raised)
-                        data = ch.general(msg)
-                    if type(data) is not bytes:
-                        data = b''.join(data)
+                        data = ch.general(msg)  # (bytes or a memoryview)
                 ch.last_ns = t
                 seq = ch.count = ch.count + 1
                 cid = ch.id

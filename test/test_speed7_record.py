@@ -164,6 +164,27 @@ def _odd_stream():
     renamed = rm.clock(0)
     renamed.__msgtype__ = 'other/msg/Type'  # an instance that says it is another type
     other_class = rm.TYPESTORE.types[rm.CLOCK](clock=rm.clock(3).clock)  # (constructor)
+    dim = rm.float64_multiarray(np.arange(6.0))
+    dim.layout.dim.append(rm.TYPESTORE.types['std_msgs/msg/MultiArrayDimension'](
+        label='x', size=6, stride=6))
+    odd_commands = [dim, rm.float64_multiarray(np.zeros(0)), rm.float64_multiarray(np.ones(7))]
+    for edit in (lambda m: setattr(m, 'data', m.data.astype(np.float32)),
+                 lambda m: setattr(m, 'data', m.data[::2]),
+                 lambda m: setattr(m, 'data', list(m.data)),
+                 lambda m: setattr(m, 'data', m.data.reshape(2, 3)),
+                 lambda m: setattr(m.layout, 'data_offset', 2**32),
+                 lambda m: setattr(m.layout, 'data_offset', 7),
+                 lambda m: setattr(m, 'layout', None)):
+        odd_commands.append(rm.float64_multiarray(np.arange(6.0)))
+        edit(odd_commands[-1])
+    odd_clocks = []
+    for sec, nanosec in ((-2**31, 0), (2**31 - 1, 999_999_999), (0, 2**32), (1.5, 0),
+                         (np.int64(4), np.uint32(5))):
+        odd_clocks.append(rm.clock(0))
+        odd_clocks[-1].clock.sec, odd_clocks[-1].clock.nanosec = sec, nanosec
+    no_clock = rm.clock(0)
+    del no_clock.clock
+    odd_clocks.append(no_clock)
     near = lambda t: t  # noqa: E731 - the time of the message the edit is put before
     edits = [
         (5, '/nope', js, near),  # unknown topic
@@ -183,6 +204,9 @@ def _odd_stream():
         (200, '/learner/diagnostics', rm.diagnostic_array(1, 'l', 'h', {'a': 1}),
          lambda t: 1_000_000),
     ]
+    edits += [(140 + 3 * i, '/effort_controller/commands', m, near)
+              for i, m in enumerate(odd_commands)]
+    edits += [(230 + 2 * i, '/clock', m, near) for i, m in enumerate(odd_clocks)]
     for offset, (pos, topic, msg, when) in enumerate(edits):
         items.insert(pos + offset, (topic, msg, when(items[pos + offset][2])))
     return items
@@ -193,11 +217,13 @@ def test_write_many_refuses_and_falls_back_like_write(tmp_path: Path, batch):
     items = _odd_stream()
     (each, many), (e1, e2) = _files(tmp_path, items, batch, chunk_size=8 * 1024)
     assert e1 == e2
-    assert len(e1) == 10  # (the accepted odd ones are in both files)
+    # (refused: 7 by the recorder's checks, 11 by rosbags; the others are in both files,
+    # some of them serialised by rosbags after the fast writer gave up)
+    assert len(e1) == 18
     assert [t for t, _text in e1].count(ValueError) >= 9
     assert many.read_bytes() == each.read_bytes()
     assert summarize(many).chunk_count > 3
-    assert len(list(read_messages(many))) == len(items) - 10
+    assert len(list(read_messages(many))) == len(items) - 18
 
 
 def test_write_many_leaves_the_iterator_just_past_a_refused_message(tmp_path: Path):
