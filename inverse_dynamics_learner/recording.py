@@ -714,6 +714,7 @@ class McapRecorder:
         cindex = w._chunk_index
         counts = w._counts
         limit = w._chunk_size
+        limit_ns = _TIME_LIMIT
         pack = _MESSAGE_HEAD.pack
         chunk = w._chunk
         end = w._end_ns  # the latest log time written (also the open chunk's end time)
@@ -721,7 +722,7 @@ class McapRecorder:
         try:
             for topic, msg, t in it:
                 ch = channels.get(topic)
-                if (ch is None or type(t) is not int or not end <= t < _TIME_LIMIT
+                if (ch is None or type(t) is not int or not end <= t < limit_ns
                         or not chunk or getattr(msg, '__msgtype__', None) != ch.typename):
                     # anything unusual, the first message and the first of a chunk: the
                     # general path, with the writer's state stored before and read after
@@ -729,6 +730,8 @@ class McapRecorder:
                         w._chunk_end_ns = w._end_ns = self._end_ns = end
                         w._message_count += n
                         n = 0
+                        for c in channels.values():  # (the writer's count is the topic's)
+                            counts[c.id] = c.count
                     self.write(topic, msg, t)
                     chunk = w._chunk
                     cindex = w._chunk_index
@@ -757,11 +760,12 @@ class McapRecorder:
                 chunk += data
                 end = t
                 n += 1
-                counts[cid] += 1
                 if len(chunk) >= limit:
                     w._chunk_end_ns = w._end_ns = self._end_ns = end
                     w._message_count += n
                     n = 0
+                    for c in channels.values():
+                        counts[c.id] = c.count
                     w.flush()
                     chunk = w._chunk
                     cindex = w._chunk_index
@@ -769,6 +773,8 @@ class McapRecorder:
             if n:
                 w._chunk_end_ns = w._end_ns = self._end_ns = end
                 w._message_count += n
+                for c in channels.values():
+                    counts[c.id] = c.count
 
     def write_serialized(self, topic: str, data: bytes | memoryview, log_time_ns: int,
                          publish_time_ns: int | None = None) -> None:
