@@ -1096,11 +1096,13 @@ _JS_LAYOUT: list[tuple[Any, ...] | None] = [None]
 
 
 def _joint_state_layout(frame_id: str, names: Sequence[str],
-                        counts: tuple[int, int, int]) -> tuple[Any, ...]:
+                        shapes: tuple[tuple[int, ...], ...]) -> tuple[Any, ...]:
     """Return (and cache) the constant parts of a JointState's CDR after its stamp."""
+    if len(shapes[0]) != 1 or len(shapes[1]) != 1 or len(shapes[2]) != 1:
+        raise _NotFastError  # (the three arrays must be 1-D)
     tail = _cdr_header_tail(frame_id, tuple(names))
-    hp, hv, he = _cdr_seq_heads(8 + len(tail), counts)
-    layout = (frame_id, list(names), counts, tail + hp, hv, he)
+    hp, hv, he = _cdr_seq_heads(8 + len(tail), (shapes[0][0], shapes[1][0], shapes[2][0]))
+    layout = (frame_id, list(names), shapes, tail + hp, hv, he)
     if type(frame_id) is str and type(names) is list:
         _JS_LAYOUT[0] = layout
     return layout
@@ -1110,22 +1112,25 @@ def _cdr_joint_state(msg: Any) -> bytes:
     header = msg.header
     p, v, e = msg.position, msg.velocity, msg.effort
     ndarray, f64 = np.ndarray, _F64
-    if (type(p) is not ndarray or p.dtype is not f64 or p.ndim != 1
-            or type(v) is not ndarray or v.dtype is not f64 or v.ndim != 1
-            or type(e) is not ndarray or e.dtype is not f64 or e.ndim != 1):
-        raise _NotFastError  # (tobytes() is in index order, contiguous or not)
-    counts = (len(p), len(v), len(e))  # (1-D: the lengths are the shapes)
+    if (type(p) is not ndarray or p.dtype is not f64 or type(v) is not ndarray
+            or v.dtype is not f64 or type(e) is not ndarray or e.dtype is not f64):
+        raise _NotFastError
+    shapes = (p.shape, v.shape, e.shape)  # (1-D: checked when the layout is made)
     names = msg.name
     frame_id = header.frame_id
     layout = _JS_LAYOUT[0]
-    # (the prefixes depend only on frame_id, the names and the counts: reuse the last ones
-    # while they are equal; a list of str, a str and ints compare exactly)
-    if (layout is None or type(names) is not list or layout[2] != counts
+    # (the prefixes depend only on frame_id, the names and the shapes: reuse the last ones
+    # while they are equal; a list of str, a str and tuples of ints compare exactly)
+    if (layout is None or type(names) is not list or layout[2] != shapes
             or layout[1] != names or type(frame_id) is not str or layout[0] != frame_id):
-        layout = _joint_state_layout(frame_id, names, counts)
+        layout = _joint_state_layout(frame_id, names, shapes)
     stamp = header.stamp
-    return b''.join((_HEAD_STAMP.pack(_CDR_LE_U32, stamp.sec, stamp.nanosec), layout[3],
-                     p.tobytes(), layout[4], v.tobytes(), layout[5], e.tobytes()))
+    head = _HEAD_STAMP.pack(_CDR_LE_U32, stamp.sec, stamp.nanosec)
+    try:  # (contiguous float64 arrays: their buffers are their bytes)
+        return b''.join((head, layout[3], p, layout[4], v, layout[5], e))
+    except TypeError:  # a strided array: tobytes() is in index order
+        return b''.join((head, layout[3], p.tobytes(), layout[4], v.tobytes(), layout[5],
+                         e.tobytes()))
 
 
 @lru_cache(maxsize=32)

@@ -435,3 +435,33 @@ def test_cdr_writers_give_what_the_bound_serialiser_gives():
     assert rm.cdr_writers(rm.DIAGNOSTIC_ARRAY)[0] is None
     with pytest.raises(ValueError, match='typename must be a ROS 2 Jazzy message type'):
         rm.cdr_writers('pkg/msg/Nope')
+
+
+@pytest.mark.parametrize('field', ['position', 'velocity', 'effort'])
+@pytest.mark.parametrize('make', [
+    lambda a: np.repeat(a, 2)[::2],  # strided: written from tobytes()
+    lambda a: np.repeat(a, 3)[::-3][::-1],  # negative strides in between
+    lambda a: np.lib.stride_tricks.as_strided(a, shape=(6,), strides=(0,)),  # stride 0
+    lambda a: a[:1][::5],  # one element, any stride
+    lambda a: a.reshape(6, 1),  # 2-D with the same length: rosbags
+    lambda a: a.reshape(1, 6),
+    lambda a: np.asarray(a[0]),  # 0-d: rosbags
+    lambda a: np.frombuffer(a.tobytes(), dtype=np.float64),  # read-only buffer
+], ids=['strided', 'reversed', 'stride 0', 'one', '6x1', '1x6', '0-d', 'read-only'])
+def test_joint_state_arrays_of_any_layout_give_their_values(field, make):
+    rng = np.random.default_rng(21)
+    warm = rm.joint_state(1, NAMES, *rng.standard_normal((3, 6)))
+    assert bytes(rm.serialize_cdr(warm, rm.JOINT_STATE)) == _rosbags(warm)  # layout cached
+    msg = rm.joint_state(2, NAMES, *rng.standard_normal((3, 6)))
+    setattr(msg, field, make(getattr(msg, field)))
+    arr = getattr(msg, field)
+    if arr.ndim == 1:  # the same values, contiguous
+        copy = rm.joint_state(2, NAMES, np.zeros(6))
+        for name in ('position', 'velocity', 'effort'):
+            setattr(copy, name, np.ascontiguousarray(getattr(msg, name)))
+        want = ('ok', _rosbags(copy))
+    else:
+        want = _outcome(_rosbags, msg)
+    assert _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_STATE), msg) == want
+    assert _outcome(rm.cdr_serializer(rm.JOINT_STATE), msg) == want
+    assert bytes(rm.serialize_cdr(warm, rm.JOINT_STATE)) == _rosbags(warm)
