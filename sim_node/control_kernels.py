@@ -83,6 +83,9 @@ def warm_up() -> None:
         return
     z = np.zeros(2)
     table = np.zeros((1, 2))
-    pd_command(table, table, 0, z, z, z, z, z, True, -np.ones(2), np.ones(2), np.empty(2),
+    table.flags.writeable = False  # (the trajectory tables and the stored joint states are
+    ro = np.zeros(2)               # read-only arrays)
+    ro.flags.writeable = False
+    pd_command(table, table, 0, ro, ro, z, z, z, True, -np.ones(2), np.ones(2), np.empty(2),
                np.empty(2))
     _WARM = True

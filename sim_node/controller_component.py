@@ -81,6 +81,14 @@ def _gains(name: str, value: Any, n: int) -> np.ndarray:
     return arr
 
 
+def _sealed(arr: np.ndarray) -> np.ndarray:
+    """Return a read-only C-contiguous ``arr`` (n,): itself if it is its own writeable copy."""
+    if not arr.flags.c_contiguous or not arr.flags.owndata:  # (never for parsed copies)
+        arr = np.array(arr, order='C')
+    arr.flags.writeable = False
+    return arr
+
+
 class ControllerComponent:
     """
     Trajectory generation and joint torque control from ROS 2 messages.
@@ -172,18 +180,21 @@ class ControllerComponent:
         # the PD(+FF) laws on the compiled kernel (bit for bit the numpy expressions below)
         self._compiled = control_kernels.AVAILABLE and control != 'computed_torque'
         self._zero_n = np.zeros(n)
+        self._zero_n.flags.writeable = False  # (like the stored feedforward rows: one type)
         self._pd = control_kernels.pd_command
         self._pd_traj: JointTrajectory | None = None  # the trajectory `_pd` is bound for
         if self._compiled:  # compile for these arrays now (read-only tables), not in the loop
-            scratch = np.empty(n)
+            # (the joint states `receive` stores are read-only (n,) float64: `_sealed`)
+            scratch = np.zeros(n)
+            scratch.flags.writeable = False
             control_kernels.pd_command(trajectory.q, trajectory.qd, 0, scratch, scratch,
-                                       self.kp, self.kd, self._zero_n, False, self._neg_limits,
+                                       self.kp, self.kd, scratch, False, self._neg_limits,
                                        self.effort_limits, np.empty(n), np.empty(n))
             if all(a.dtype == np.float64 and a.flags.c_contiguous
                    for a in (trajectory.q, trajectory.qd, self.kp, self.kd, lim)):
                 # the entry point for exactly these types (no per-argument dispatch): used
                 # while this trajectory is followed, with the C-contiguous float64 (n,)
-                # joint states and feedforward rows `receive` stores
+                # read-only joint states and writeable feedforward rows `receive` stores
                 self._pd = plant_kernels.fast_entry(
                     control_kernels.pd_command, trajectory.q, trajectory.qd, 0, scratch,
                     scratch, self.kp, self.kd, self._zero_n, False, self._neg_limits,
@@ -195,21 +206,25 @@ class ControllerComponent:
         """Take a joint state or a feedforward message (malformed ones are counted)."""
         try:
             if topic == JOINT_STATES:
-                data = rm.parse_joint_state(msg, self.joint_names, require_effort=False)
+                # (the plant's sealed message: its own read-only arrays, unchecked; any other
+                # message: `parse_joint_state`'s checked copies)
+                data = rm._parse_joint_state_sealed(msg, self.joint_names,
+                                                    require_effort=False)
                 if self._last_js_stamp is not None and data.stamp_ns <= self._last_js_stamp:
                     raise rm.MessageError('stamp', 'joint state stamp did not increase')
                 self._last_js_stamp = data.stamp_ns
                 q, qd = data.position, data.velocity
-                if not (q.flags.c_contiguous and qd.flags.c_contiguous):  # (never, parsed)
-                    q, qd = np.ascontiguousarray(q), np.ascontiguousarray(qd)
+                if q.flags.writeable or qd.flags.writeable:  # the parser's copies: sealed too
+                    q, qd = _sealed(q), _sealed(qd)  # (one kernel type: read-only C (n,))
                 self._q, self._qd = q, qd
             elif topic == FEEDFORWARD:
                 ff = rm.parse_joint_trajectory(msg, self.joint_names,
                                                require=('positions', 'efforts'))
                 base = ff.stamp_ns
-                efforts = ff.efforts
+                efforts = ff.efforts  # (the parser's own new array: no one else holds it)
                 if not efforts.flags.c_contiguous:  # (rows: C-contiguous (n,) for the kernel)
                     efforts = np.ascontiguousarray(efforts)
+                efforts.flags.writeable = False  # (rows: the kernel's type; logged by reference)
                 store = self._ff
                 if not store:
                     self._ff_on_grid = True
@@ -346,5 +361,7 @@ class ControllerComponent:
         self.last_desired = traj.q[i]
         self.last_tau = tau
         self.last_tau_ff = tau_ff
-        out.append((COMMANDS, rm.float64_multiarray(tau)))
+        # (tau: this step's new array, finite, never written again: the message takes it over,
+        # read-only, and the plant's parse need not check it again)
+        out.append((COMMANDS, rm._float64_multiarray_sealed(tau)))
         return out

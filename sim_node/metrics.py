@@ -31,6 +31,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
@@ -45,49 +47,127 @@ class TrackingLog:
     n_joints
         Number of joints n.
 
-    Attributes filled by :meth:`append` (first ``size`` rows valid):
+    Attributes filled by :meth:`append` / :meth:`append_refs` (first ``size`` rows valid):
         time: (N,) s; error: (N, n) rad, q_des − q; tau: (N, n) applied torque, N·m;
         tau_ff: (N, n) feedforward torque (NaN where none was available), N·m.
 
     """
 
+    #: rows kept by reference (`append_refs`) before they are written into the arrays
+    BLOCK = 256
+
     def __init__(self, n_steps: int, n_joints: int) -> None:
         self.n_joints = n_joints
-        self.size = 0
-        self.time = np.zeros(n_steps)
-        self.error = np.zeros((n_steps, n_joints))
-        self.tau = np.zeros((n_steps, n_joints))
-        self.tau_ff = np.zeros((n_steps, n_joints))
+        self._size = 0  # rows written into the arrays
+        self._time = np.zeros(n_steps)
+        self._error = np.zeros((n_steps, n_joints))
+        self._tau = np.zeros((n_steps, n_joints))
+        self._tau_ff = np.zeros((n_steps, n_joints))
+        # rows not yet written (`append_refs`): times, desired q, true q, tau, tau_ff / None
+        self._refs: tuple[list[Any], ...] = ([], [], [], [], [])
+        self._nan_row = np.full(n_joints, np.nan)
 
-    def _grow(self) -> None:
-        new = max(16, 2 * self.time.shape[0])
-        for name in ('time', 'error', 'tau', 'tau_ff'):
+    @property
+    def size(self) -> int:
+        """Number of control steps logged (rows, including those not yet written)."""
+        return self._size + len(self._refs[0])
+
+    # the arrays, with every row appended so far written into them
+    @property
+    def time(self) -> np.ndarray:
+        """Times (N,) s (the arrays' full length; the first ``size`` rows are valid)."""
+        self._materialise()
+        return self._time
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking errors (N, n) rad, q_des − q."""
+        self._materialise()
+        return self._error
+
+    @property
+    def tau(self) -> np.ndarray:
+        """Applied torques (N, n) N·m."""
+        self._materialise()
+        return self._tau
+
+    @property
+    def tau_ff(self) -> np.ndarray:
+        """Feedforward torques (N, n) N·m, NaN where none was available."""
+        self._materialise()
+        return self._tau_ff
+
+    def _grow(self, need: int) -> None:
+        new = max(16, 2 * self._time.shape[0], need)
+        for name in ('_time', '_error', '_tau', '_tau_ff'):
             old = getattr(self, name)
             arr = np.zeros((new,) + old.shape[1:])
-            arr[: self.size] = old[: self.size]
+            arr[: self._size] = old[: self._size]
             setattr(self, name, arr)
 
     def append(
         self, t: float, error: np.ndarray, tau: np.ndarray, tau_ff: np.ndarray | None
     ) -> None:
         """Record one control step (time s, error (n,) rad, torques (n,) N·m)."""
-        if self.size == self.time.shape[0]:
-            self._grow()
-        i = self.size
-        self.time[i] = t
-        self.error[i] = error
-        self.tau[i] = tau
-        self.tau_ff[i] = np.nan if tau_ff is None else tau_ff
-        self.size += 1
+        if self._refs[0]:
+            self._materialise()
+        i = self._size
+        if i == self._time.shape[0]:
+            self._grow(i + 1)
+        self._time[i] = t
+        self._error[i] = error
+        self._tau[i] = tau
+        self._tau_ff[i] = np.nan if tau_ff is None else tau_ff
+        self._size = i + 1
+
+    def append_refs(self, t: float, desired: np.ndarray, q: np.ndarray, tau: np.ndarray,
+                    tau_ff: np.ndarray | None) -> None:
+        """
+        Record one control step by reference: error = desired − q, computed later, in blocks.
+
+        ``desired``, ``q`` (n,) rad and ``tau``, ``tau_ff`` (n,) N·m (``tau_ff`` None: no
+        feedforward) are kept, not copied, until the rows are written (every `BLOCK` calls and
+        whenever the arrays are read): the caller guarantees that **none of them is ever
+        written again** (e.g. read-only arrays that nothing else writes: the trajectory's
+        tables, the simulator's per-step states, the controller's per-step torques).  The rows
+        are the same numbers as `append(t, desired - q, tau, tau_ff)` gives (the same
+        subtraction, elementwise).
+        """
+        refs = self._refs
+        refs[0].append(t)
+        refs[1].append(desired)
+        refs[2].append(q)
+        refs[3].append(tau)
+        refs[4].append(tau_ff)
+        if len(refs[0]) >= self.BLOCK:
+            self._materialise()
+
+    def _materialise(self) -> None:
+        """Write the rows kept by reference into the arrays (in order)."""
+        times, desired, q, tau, tau_ff = self._refs
+        k = len(times)
+        if not k:
+            return
+        self._refs = ([], [], [], [], [])
+        i = self._size
+        if i + k > self._time.shape[0]:
+            self._grow(i + k)
+        self._time[i:i + k] = times
+        np.subtract(np.array(desired), np.array(q), out=self._error[i:i + k])
+        self._tau[i:i + k] = np.array(tau)
+        nan = self._nan_row
+        self._tau_ff[i:i + k] = np.array([nan if x is None else x for x in tau_ff])
+        self._size = i + k
 
     def view(self) -> dict[str, np.ndarray]:
         """Return the valid rows: time (N,), error (N, n), tau (N, n), tau_ff (N, n)."""
-        n = self.size
+        self._materialise()
+        n = self._size
         return {
-            'time': self.time[:n],
-            'error': self.error[:n],
-            'tau': self.tau[:n],
-            'tau_ff': self.tau_ff[:n],
+            'time': self._time[:n],
+            'error': self._error[:n],
+            'tau': self._tau[:n],
+            'tau_ff': self._tau_ff[:n],
         }
 
 

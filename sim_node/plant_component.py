@@ -233,7 +233,8 @@ class PlantComponent:
             self.dropped += 1
             return [(CLOCK, rm._clock_trusted(now_ns))]
         # (the simulator's measured state is float64 (n,) and finite, as are the zeros before
-        # the first step: the builder without the array checks)
-        return [(JOINT_STATES, rm._joint_state_trusted(stamp_ns, self.joint_names,
-                                                       self._names_checked, q, qd, effort)),
+        # the first step: the builder without the array checks, its arrays read-only so that
+        # the controller's parse need not check or copy them again)
+        return [(JOINT_STATES, rm._joint_state_sealed(stamp_ns, self.joint_names,
+                                                      self._names_checked, q, qd, effort)),
                 (CLOCK, rm._clock_trusted(now_ns))]

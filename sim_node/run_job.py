@@ -235,6 +235,7 @@ def _drive(loop: ClosedLoop, config: Config, out: Path, stream: TextIO,
     started = time.perf_counter()
     cpu_started = time.thread_time()  # this thread's CPU time: robust under load
     steps_done = 0
+    step, append_refs = runner.step, log.append_refs
     for k in range(n_steps):
         if interrupted['flag'] or (stop_after_steps is not None and k >= stop_after_steps):
             interrupted['flag'] = True
@@ -242,12 +243,18 @@ def _drive(loop: ClosedLoop, config: Config, out: Path, stream: TextIO,
         if k == n_train and heldout_s > 0:
             heldout_start = loop.begin_heldout(runner.now_ns, heldout_s, opts['heldout_seed'])
         t = runner.now_ns * 1e-9
-        runner.step()
+        step()
         # the true tracking error (desired − true joint position), not the controller's view
         # through the sensors (the same numbers in the ideal world)
         desired = ctrl.last_desired
-        log.append(t, ctrl.last_error if desired is None else desired - plant_sim.state.q,
-                   ctrl.last_tau, ctrl.last_tau_ff)
+        if desired is not None:
+            # by reference, the error taken in blocks: none of these arrays is ever written
+            # again (a row of the trajectory's read-only tables, the simulator's read-only
+            # per-step state, the controller's per-step command and a row of its read-only
+            # feedforward store; test_speed7_graph.py checks each producer)
+            append_refs(t, desired, plant_sim.state.q, ctrl.last_tau, ctrl.last_tau_ff)
+        else:
+            log.append(t, ctrl.last_error, ctrl.last_tau, ctrl.last_tau_ff)
         steps_done += 1
         if (k + 1) % window == 0:
             diag_times.append(t)
