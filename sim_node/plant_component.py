@@ -153,7 +153,8 @@ class PlantComponent:
         if topic != COMMANDS:
             raise ValueError(f'topic must be {COMMANDS!r}, got {topic!r}')
         try:
-            tau = rm.parse_float64_multiarray(msg, self.n_joints)
+            # (the controller's sealed command: copied unchecked; anything else: checked)
+            tau = rm._parse_float64_multiarray_sealed(msg, self.n_joints)
         except rm.MessageError as err:
             if self.rejected[err.reason] == 0:
                 LOGGER.warning('rejected command (%s): %s', err.reason, err)

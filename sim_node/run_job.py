@@ -246,15 +246,16 @@ def _drive(loop: ClosedLoop, config: Config, out: Path, stream: TextIO,
         step()
         # the true tracking error (desired − true joint position), not the controller's view
         # through the sensors (the same numbers in the ideal world)
-        desired = ctrl.last_desired
-        if desired is not None:
+        desired, q = ctrl.last_desired, plant_sim.state.q
+        if desired is not None and not q.flags.writeable:
             # by reference, the error taken in blocks: none of these arrays is ever written
             # again (a row of the trajectory's read-only tables, the simulator's read-only
-            # per-step state, the controller's per-step command and a row of its read-only
-            # feedforward store; test_speed7_graph.py checks each producer)
-            append_refs(t, desired, plant_sim.state.q, ctrl.last_tau, ctrl.last_tau_ff)
-        else:
-            log.append(t, ctrl.last_error, ctrl.last_tau, ctrl.last_tau_ff)
+            # per-step state, the controller's read-only per-step command and a row of its
+            # read-only feedforward store; test_speed7_graph.py checks each producer)
+            append_refs(t, desired, q, ctrl.last_tau, ctrl.last_tau_ff)
+        else:  # (before the first command; the state after reset: writeable arrays)
+            log.append(t, ctrl.last_error if desired is None else desired - q,
+                       ctrl.last_tau, ctrl.last_tau_ff)
         steps_done += 1
         if (k + 1) % window == 0:
             diag_times.append(t)
