@@ -388,23 +388,26 @@ def _joint_state_trusted(stamp_ns: int, names: list[str], checked: tuple[str, ..
     return msg
 
 
-# The plant's JointState "sealed" for the in-process controller: the trusted message with its
-# three arrays made read-only, remembered as the last one sealed.  While a message is that one
-# and still holds exactly those arrays, all still read-only, `_parse_joint_state_sealed` skips
-# the checks and copies of `parse_joint_state` (the producer guaranteed float64 (n,) finite
-# data, and nobody can have written it since); anything else is parsed by `parse_joint_state`.
+# The plant's JointState "sealed" for the in-process controller: the trusted message, its
+# three arrays immutable (read-only views of bytes objects: numpy refuses to make them
+# writeable), remembered as the last one sealed.  While a message is that one and still holds
+# exactly those arrays, `_parse_joint_state_sealed` skips the checks and copies of
+# `parse_joint_state` (the producer guaranteed float64 (n,) finite data, and no one can have
+# written it since); anything else is parsed by `parse_joint_state`.
 _SEALED_JS: tuple[Any, ...] = (None, None, None, None, None)  # (msg, p, v, e, names)
+_frombuffer = np.frombuffer
 
 
 def _joint_state_sealed(stamp_ns: int, names: list[str], checked: tuple[str, ...],
                         position: np.ndarray, velocity: np.ndarray,
                         effort: np.ndarray) -> Any:
     """
-    `_joint_state_trusted` with the message's position, velocity, effort (n,) made read-only.
+    `_joint_state_trusted` with immutable copies of position, velocity, effort (n,).
 
     Same caller guarantee as `_joint_state_trusted` (float64 (n,), finite, n == len(names)).
-    The message is the one `_joint_state_trusted` makes except that its three arrays (its own
-    copies) are not writeable; it is remembered for `_parse_joint_state_sealed`.  When the
+    The message is the one `_joint_state_trusted` makes except that its three arrays are
+    read-only views of private bytes objects (same values; numpy cannot make them writeable:
+    nothing can change them); it is remembered for `_parse_joint_state_sealed`.  When the
     trusted builder's conditions fail (names changed, stamp not an int in range) the public
     `joint_state` runs (its checks and errors) and nothing is sealed.
     """
@@ -416,13 +419,10 @@ def _joint_state_sealed(stamp_ns: int, names: list[str], checked: tuple[str, ...
     msg = _new(JointState)
     msg.header = _make_header(_make_time(stamp_ns // _NS, stamp_ns % _NS), '')
     msg.name = list(checked)
-    msg.position = p = position.copy()
-    msg.velocity = v = velocity.copy()
-    msg.effort = e = effort.copy()
+    msg.position = p = _frombuffer(position.tobytes())
+    msg.velocity = v = _frombuffer(velocity.tobytes())
+    msg.effort = e = _frombuffer(effort.tobytes())
     msg.__msgtype__ = JOINT_STATE
-    p.flags.writeable = False
-    v.flags.writeable = False
-    e.flags.writeable = False
     _SEALED_JS = (msg, p, v, e, list(checked))
     return msg
 
@@ -433,20 +433,17 @@ def _parse_joint_state_sealed(msg: Any, expected_names: list[str], *,
     `parse_joint_state`, without its checks and copies for the last message sealed.
 
     For the message last built by `_joint_state_sealed`, while it still holds the same three
-    array objects, none of them writeable, its names equal the sealed ones, ``expected_names``
-    (a list) equals them too and its stamp is well formed, the message's own read-only arrays
-    are returned (the same values `parse_joint_state` returns: its copies).  Every other
-    message, or that one after any such change, goes to `parse_joint_state` (its copies, its
-    checks, its errors).  The arrays returned on the fast path are read-only and shared with
-    the message.  (A caller who makes one of them writeable again, writes it and makes it
-    read-only once more defeats the test: the seal is the read-only flag.)
+    (immutable) array objects, its names equal the sealed ones, ``expected_names`` (a list)
+    equals them too and its stamp is well formed, the message's own arrays are returned (the
+    values `parse_joint_state` returns as copies; these are read-only and shared with the
+    message).  Every other message, or that one after any such change, goes to
+    `parse_joint_state` (its copies, its checks, its errors).
     """
     rec = _SEALED_JS
     if msg is rec[0]:
         p, v, e, names = rec[1], rec[2], rec[3], msg.name
         if (msg.position is p and msg.velocity is v and msg.effort is e
                 and msg.__msgtype__ == JOINT_STATE
-                and not (p.flags.writeable or v.flags.writeable or e.flags.writeable)
                 and type(names) is list and names == rec[4]
                 and type(expected_names) is list and expected_names == rec[4]):
             stamp = msg.header.stamp
@@ -753,37 +750,35 @@ def float64_multiarray(values: Any) -> Any:
     return Float64MultiArray(layout=MultiArrayLayout(dim=[], data_offset=0), data=arr)
 
 
-# The controller's command "sealed" for the in-process plant: the message takes the caller's
-# fresh array as its data, read-only, and is remembered as the last one sealed, so that the
-# plant's parse (`_parse_float64_multiarray_sealed`) need not check it again.
+# The controller's command "sealed" for the in-process plant: its data an immutable copy
+# (a read-only view of a bytes object), remembered as the last one sealed, so that the plant's
+# parse (`_parse_float64_multiarray_sealed`) need not check it again.
 _SEALED_F64: tuple[Any, Any] = (None, None)  # (msg, data)
 
 
 def _float64_multiarray_sealed(values: np.ndarray) -> Any:
     """
-    `float64_multiarray` of an array its producer guarantees, taken over read-only.
+    `float64_multiarray` of an array its producer guarantees finite; data immutable.
 
-    The caller guarantees ``values``: a float64 C-contiguous ndarray (n,) that owns its data,
-    all finite, fresh (no one else holds it for writing) and never written again.  It is made
-    read-only and becomes the message's ``data`` (no copy; the same message object as
-    `float64_multiarray` makes otherwise, except for the flag), and the message is remembered
-    for `_parse_float64_multiarray_sealed`.  Anything that is visibly not such an array (type,
-    dtype, ndim, layout, ownership) goes to the public builder (its copy, checks and errors).
+    The caller guarantees ``values``: a float64 ndarray (n,), all finite.  The message is the
+    one `float64_multiarray` makes except that its ``data`` is an immutable copy (a read-only
+    view of a bytes object, same values), and it is remembered for
+    `_parse_float64_multiarray_sealed`.  Anything that is visibly not such an array (type,
+    dtype, ndim, layout) goes to the public builder (its copy, checks and errors).
     """
     global _SEALED_F64
     if not (type(values) is np.ndarray and values.dtype is _F64 and values.ndim == 1
-            and values.flags.owndata and values.flags.c_contiguous):
+            and values.flags.c_contiguous):
         return float64_multiarray(values)
-    values.flags.writeable = False
     layout = _new(MultiArrayLayout)
     layout.dim = []
     layout.data_offset = 0
     layout.__msgtype__ = _LAYOUT_T
     msg = _new(Float64MultiArray)
     msg.layout = layout
-    msg.data = values
+    msg.data = data = _frombuffer(values.tobytes())
     msg.__msgtype__ = FLOAT64_MULTIARRAY
-    _SEALED_F64 = (msg, values)
+    _SEALED_F64 = (msg, data)
     return msg
 
 
@@ -792,15 +787,15 @@ def _parse_float64_multiarray_sealed(msg: Any, n: int) -> np.ndarray:
     `parse_float64_multiarray` without its checks for the last message sealed: a copy (n,).
 
     For the message last built by `_float64_multiarray_sealed` while it still holds that
-    array, read-only, of shape (n,) (``n`` an int), a writeable copy of it is returned (what
-    `parse_float64_multiarray` returns); any other message, or that one after a change, goes
-    to `parse_float64_multiarray` (its checks, its errors).
+    (immutable) array, of shape (n,) (``n`` an int > 0), a writeable copy of it is returned
+    (what `parse_float64_multiarray` returns); any other message, or that one after a change,
+    goes to `parse_float64_multiarray` (its checks, its errors).
     """
     rec = _SEALED_F64
     if msg is rec[0]:
         data = rec[1]
-        if (msg.data is data and not data.flags.writeable and type(n) is int
-                and 0 < n == data.shape[0] and msg.__msgtype__ == FLOAT64_MULTIARRAY):
+        if (msg.data is data and type(n) is int and 0 < n == data.shape[0]
+                and msg.__msgtype__ == FLOAT64_MULTIARRAY):
             return data.copy()
     return parse_float64_multiarray(msg, n)
 

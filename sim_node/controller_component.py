@@ -224,7 +224,7 @@ class ControllerComponent:
                 efforts = ff.efforts  # (the parser's own new array: no one else holds it)
                 if not efforts.flags.c_contiguous:  # (rows: C-contiguous (n,) for the kernel)
                     efforts = np.ascontiguousarray(efforts)
-                efforts.flags.writeable = False  # (rows: the kernel's type; logged by reference)
+                efforts.setflags(write=False)  # (rows: the kernel's type; logged by reference)
                 store = self._ff
                 if not store:
                     self._ff_on_grid = True
@@ -357,11 +357,12 @@ class ControllerComponent:
             if not math.isfinite(sum(tau.tolist())):  # NaN stays NaN through the clamp
                 raise ValueError(f'torque command is not finite at t = {now_ns * 1e-9} s: '
                                  f'{tau}')
+        # (tau is finite: the message's data an immutable copy, which the plant's parse need
+        # not check again; last_tau is that copy)
+        cmd = rm._float64_multiarray_sealed(tau)
         self.last_error = e
         self.last_desired = traj.q[i]
-        self.last_tau = tau
+        self.last_tau = cmd.data
         self.last_tau_ff = tau_ff
-        # (tau: this step's new array, finite, never written again: the message takes it over,
-        # read-only, and the plant's parse need not check it again)
-        out.append((COMMANDS, rm._float64_multiarray_sealed(tau)))
+        out.append((COMMANDS, cmd))
         return out

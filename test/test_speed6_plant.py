@@ -249,8 +249,9 @@ def test_plant_component_messages_equal_the_public_builders():
             if topic == '/joint_states':
                 want = rm.joint_state(rm.time_to_ns(msg.header.stamp), names, msg.position,
                                       msg.velocity, msg.effort)
-                for field in ('position', 'velocity', 'effort'):  # the plant seals its arrays
-                    getattr(want, field).flags.writeable = False  # (test_speed7_graph.py)
+                for field in ('position', 'velocity', 'effort'):  # the plant seals its arrays:
+                    # immutable copies, views of bytes (test_speed7_graph.py)
+                    setattr(want, field, np.frombuffer(getattr(want, field).tobytes()))
                 assert _fields(msg) == _fields(want)
                 seen.append(msg)
             else:

@@ -55,15 +55,14 @@ CHECKED = rm._checked_names(tuple(NAMES), 'names')
 
 
 def _fields(obj, sealed=False):
-    """Class, field order, values, dtype and flags of a message (arrays' writeable: sealed)."""
+    """Class, field order, values, dtype and flags of a message (sealed: values and dtype)."""
     if hasattr(obj, '__msgtype__') and hasattr(obj, '__dict__'):
         return (type(obj), [(k, _fields(v, sealed)) for k, v in vars(obj).items()])
     if isinstance(obj, list):
         return ('list', [_fields(x, sealed) for x in obj])
     if isinstance(obj, np.ndarray):
-        writeable = obj.flags.writeable if not sealed else 'sealed'
-        return ('ndarray', obj.dtype.str, obj.shape, obj.tobytes(), writeable,
-                obj.flags.owndata)
+        flags = (obj.flags.writeable, obj.flags.owndata) if not sealed else 'sealed'
+        return ('ndarray', obj.dtype.str, obj.shape, obj.tobytes(), flags)
     return (type(obj), obj)
 
 
@@ -98,7 +97,10 @@ def test_sealed_joint_state_is_the_trusted_message_with_read_only_arrays(seed):
     assert _fields(msg, sealed=True) == _fields(want, sealed=True)
     for field, src in (('position', q), ('velocity', qd), ('effort', tau)):
         arr = getattr(msg, field)
-        assert not arr.flags.writeable and arr.flags.owndata and not np.shares_memory(arr, src)
+        assert not arr.flags.writeable and not np.shares_memory(arr, src)
+        with pytest.raises(ValueError, match='WRITEABLE'):  # immutable: no one can write it
+            arr.flags.writeable = True
+        assert arr.flags.c_contiguous and arr.flags.aligned  # (the kernel's array type)
         assert src.flags.writeable  # the caller's arrays are not touched
     assert rm._SEALED_JS[0] is msg
     assert rm.serialize_cdr(msg, rm.JOINT_STATE) == rm.serialize_cdr(want, rm.JOINT_STATE)
@@ -117,15 +119,6 @@ def test_sealed_joint_state_is_the_trusted_message_with_read_only_arrays(seed):
             want = ('error', str(err))
         assert got == want
         assert rm._SEALED_JS[0] is msg  # (still the last one sealed)
-
-
-def _flip_and_write(m):
-    m.position.flags.writeable = True
-    m.position[2] = np.nan
-
-
-def _flip_only(m):
-    m.velocity.flags.writeable = True
 
 
 def _replace_position(m):
@@ -168,7 +161,7 @@ def _header_replaced(m):
     m.header = rm.Header(stamp=rm.Time(sec=3, nanosec=4), frame_id='')
 
 
-CHANGES = [None, _flip_and_write, _flip_only, _replace_position, _replace_with_read_only_nan,
+CHANGES = [None, _replace_position, _replace_with_read_only_nan,
            _names_reversed_in_place, _names_wrong, _stamp_bad, _stamp_float, _type_changed,
            _effort_empty, _header_replaced]
 
@@ -219,37 +212,40 @@ def test_sealed_parse_falls_back_for_older_messages_and_other_expected_names():
 # ---------------------------------------------------------------------------- Float64MultiArray
 
 
-def test_sealed_command_takes_the_array_over_and_equals_the_public_message():
+def test_sealed_command_is_the_public_message_with_an_immutable_copy():
     rng = np.random.default_rng(5)
     tau = rng.standard_normal(6)
     keep = tau.copy()
     msg = rm._float64_multiarray_sealed(tau)
-    assert msg.data is tau and not tau.flags.writeable
+    assert tau.flags.writeable and not np.shares_memory(msg.data, tau)  # (a copy)
+    assert not msg.data.flags.writeable
+    with pytest.raises(ValueError, match='WRITEABLE'):  # immutable: no one can write it
+        msg.data.flags.writeable = True
     assert _fields(msg, sealed=True) == _fields(rm.float64_multiarray(keep), sealed=True)
     assert rm.serialize_cdr(msg, rm.FLOAT64_MULTIARRAY) == \
         rm.serialize_cdr(rm.float64_multiarray(keep), rm.FLOAT64_MULTIARRAY)
-    # not an array it can take over: the public builder (a copy, its checks and errors)
+    # other arrays: sealed when float64 (n,) C-contiguous (a view too), else the public
+    # builder (its copy, its checks and errors) and nothing sealed
     base = rng.standard_normal(12)
-    for values in (base[::2], base[:6], base.astype(np.float32), list(base[:6]),
-                   base.reshape(2, 6), [1.0, np.nan], np.array([[np.inf]])):
+    for values, sealed in ((base[:6], True), (base[::2], False),
+                           (base.astype(np.float32), False), (list(base[:6]), False),
+                           (base.reshape(2, 6), False), ([1.0, np.nan], False),
+                           (np.array([[np.inf]]), False)):
         try:
-            want = ('ok', _fields(rm.float64_multiarray(values)))
+            want = ('ok', _fields(rm.float64_multiarray(values), sealed=True))
         except ValueError as err:
             want = ('error', str(err))
         try:
-            got = rm._float64_multiarray_sealed(values)
-            got = ('ok', _fields(got))
+            out = rm._float64_multiarray_sealed(values)
+            got = ('ok', _fields(out, sealed=True))
+            assert out.data.flags.writeable != sealed
+            assert (rm._SEALED_F64[0] is out) == sealed
         except ValueError as err:
             got = ('error', str(err))
         assert got == want
-        assert rm._SEALED_F64[0] is msg
 
 
 def _cmd_changes():
-    def flip_write(m):
-        m.data.flags.writeable = True
-        m.data[1] = np.nan
-
     def replaced(m):
         m.data = np.full(6, 0.5)
 
@@ -261,7 +257,7 @@ def _cmd_changes():
     def retyped(m):
         m.__msgtype__ = rm.JOINT_STATE
 
-    return [None, flip_write, replaced, replaced_ro_nan, retyped]
+    return [None, replaced, replaced_ro_nan, retyped]
 
 
 @pytest.mark.parametrize('n', [6, 5, 0, -1, True, 6.0, np.int64(6)])
@@ -303,9 +299,10 @@ def test_controller_on_sealed_joint_states_commands_what_it_commands_on_public_o
         eff = rng.normal(size=6)
         sealed = rm._joint_state_sealed(now, names, checked, q, qd, eff)
         public = rm.joint_state(now, names, q, qd, eff)
-        if k % 50 == 3:  # now and then a message changed in place after it was built
-            sealed.position.flags.writeable = True
-            sealed.position[0] += 1e-4
+        if k % 50 == 3:  # now and then a message changed after it was built
+            changed = sealed.position.copy()
+            changed[0] += 1e-4
+            sealed.position = changed
             public.position[0] += 1e-4
         a.receive('/joint_states', sealed)
         b.receive('/joint_states', public)
@@ -329,8 +326,7 @@ def test_controller_on_sealed_joint_states_commands_what_it_commands_on_public_o
     assert a.rejected == b.rejected and a.feedforward_missing == b.feedforward_missing
     # a bad joint state is still rejected with the public parser's reason
     bad = rm._joint_state_sealed(10**9, names, checked, q, qd, eff)
-    bad.position.flags.writeable = True
-    bad.position[3] = np.nan
+    bad.position = np.where(np.arange(6) == 3, np.nan, bad.position)
     a.receive('/joint_states', bad)
     assert a.rejected['/joint_states:nonfinite'] == 1
 
