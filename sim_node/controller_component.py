@@ -85,7 +85,7 @@ def _sealed(arr: np.ndarray) -> np.ndarray:
     """Return a read-only C-contiguous ``arr`` (n,): itself if it is its own writeable copy."""
     if not arr.flags.c_contiguous or not arr.flags.owndata:  # (never for parsed copies)
         arr = np.array(arr, order='C')
-    arr.flags.writeable = False
+    arr.setflags(write=False)
     return arr
 
 
@@ -208,12 +208,12 @@ class ControllerComponent:
             if topic == JOINT_STATES:
                 # (the plant's sealed message: its own read-only arrays, unchecked; any other
                 # message: `parse_joint_state`'s checked copies)
-                data = rm._parse_joint_state_sealed(msg, self.joint_names,
-                                                    require_effort=False)
-                if self._last_js_stamp is not None and data.stamp_ns <= self._last_js_stamp:
+                stamp, q, qd, _ = rm._parse_joint_state_sealed(msg, self.joint_names,
+                                                               require_effort=False)
+                last = self._last_js_stamp
+                if last is not None and stamp <= last:
                     raise rm.MessageError('stamp', 'joint state stamp did not increase')
-                self._last_js_stamp = data.stamp_ns
-                q, qd = data.position, data.velocity
+                self._last_js_stamp = stamp
                 if q.flags.writeable or qd.flags.writeable:  # the parser's copies: sealed too
                     q, qd = _sealed(q), _sealed(qd)  # (one kernel type: read-only C (n,))
                 self._q, self._qd = q, qd
