@@ -69,31 +69,31 @@ class TrackingLog:
 
     @property
     def size(self) -> int:
-        """Number of control steps logged (rows, including those not yet written)."""
+        """Return the number of control steps logged (rows, also those not yet written)."""
         return self._size + len(self._refs[0])
 
     # the arrays, with every row appended so far written into them
     @property
     def time(self) -> np.ndarray:
-        """Times (N,) s (the arrays' full length; the first ``size`` rows are valid)."""
+        """Return the times (N,) s (full length; the first ``size`` rows are valid)."""
         self._materialise()
         return self._time
 
     @property
     def error(self) -> np.ndarray:
-        """Tracking errors (N, n) rad, q_des − q."""
+        """Return the tracking errors (N, n) rad, q_des − q."""
         self._materialise()
         return self._error
 
     @property
     def tau(self) -> np.ndarray:
-        """Applied torques (N, n) N·m."""
+        """Return the applied torques (N, n) N·m."""
         self._materialise()
         return self._tau
 
     @property
     def tau_ff(self) -> np.ndarray:
-        """Feedforward torques (N, n) N·m, NaN where none was available."""
+        """Return the feedforward torques (N, n) N·m, NaN where none was available."""
         self._materialise()
         return self._tau_ff
 
