@@ -67,7 +67,7 @@ from sim_node.puma560 import (
     wrap_to_limits,
 )
 from sim_node.runner import Runner
-from sim_node.simulator import EFFORT_SOURCES, PumaSimulator, VELOCITY_SOURCES
+from sim_node.simulator import DYNAMICS, EFFORT_SOURCES, PumaSimulator, VELOCITY_SOURCES
 from sim_node.trajectories import (
     asterisk_joint_trajectory,
     heldout_joint_trajectory,
@@ -93,6 +93,11 @@ PUMA_SIM_SCHEMA = ParamSchema(
         ParamSpec('joint_names', 'list[str]', DEFAULT_JOINT_NAMES, '', 'joint names'),
         ParamSpec('rate_hz', float, 1000.0, 'Hz', 'plant step rate (1/dt)', '>0'),
         ParamSpec('substeps', int, 2, '', 'semi-implicit Euler substeps per step', '[1, 100]'),
+        ParamSpec('dynamics', str, 'pinocchio', '',
+                  "forward dynamics of the plant: pinocchio (Pinocchio's ABA and CRBA) or "
+                  'compiled (the same algorithms compiled with numba, the whole step in one '
+                  'call; equal to rounding, about 1e-15 relative, so runs differ in their bits)',
+                  DYNAMICS),
         ParamSpec('friction', bool, True, '', 'simulate joint friction'),
         ParamSpec('friction_model', str, 'stick_slip', '',
                   'plant friction law: stick_slip (Coulomb + stiction + Stribeck + viscous, '
@@ -371,8 +376,9 @@ def build_simulator(sim_p: Mapping[str, Any]) -> PumaSimulator:
     params = plant_parameters(sim_p)
     return PumaSimulator(
         build_model(params), plant_friction(sim_p, params), dt=1.0 / sim_p['rate_hz'],
-        substeps=sim_p['substeps'], position_noise=sim_p['position_noise'],
-        velocity_noise=sim_p['velocity_noise'], seed=sim_p['seed'],
+        substeps=sim_p['substeps'], dynamics=sim_p['dynamics'],
+        position_noise=sim_p['position_noise'], velocity_noise=sim_p['velocity_noise'],
+        seed=sim_p['seed'],
         gear_ratios=params.gear_ratios, encoder_counts=sim_p['encoder_counts'],
         velocity_source=sim_p['velocity_source'],
         velocity_cutoff_hz=sim_p['velocity_cutoff_hz'],

@@ -52,11 +52,16 @@ import math
 
 import numpy as np
 import pinocchio as pin
-from sim_node import plant_kernels
+from sim_node import aba_kernels, plant_kernels
 from sim_node.friction import FrictionModel, StickSlipFriction
 
-__all__ = ['EFFORT_SOURCES', 'PumaSimulator', 'SimState', 'SimulationDivergedError',
-           'VELOCITY_SOURCES']
+__all__ = ['DYNAMICS', 'EFFORT_SOURCES', 'PumaSimulator', 'SimState',
+           'SimulationDivergedError', 'VELOCITY_SOURCES']
+
+#: the forward dynamics of the plant: Pinocchio's ABA / CRBA (through boost.python), or the
+#: compiled ABA / diag M of `aba_kernels` (the same algorithms, another rounding; the whole
+#: stick-slip step then runs in one compiled call)
+DYNAMICS = ('pinocchio', 'compiled')
 
 #: what ``effort`` in the measured state is: the torque setpoint the drive applied (after the
 #: clamp, without actuator noise), a noisy measurement of the applied torque, or the true
@@ -198,6 +203,10 @@ class PumaSimulator:
             (default: the true applied torque), 'commanded' (the clamped setpoint) or
             'measured' (the applied torque plus Gaussian noise of std ``effort_noise`` N·m).
         effort_noise: std of that measurement noise, scalar or (n,) N·m.
+        dynamics: one of `DYNAMICS`: 'pinocchio' (default: ``pin.aba`` for q̈ and ``pin.crba``
+            for diag M) or 'compiled' (`aba_kernels.aba` / `aba_kernels.mass_diagonal`:
+            equal to Pinocchio's to rounding, ≈ 1e-15 relative, so a run's bits differ; a
+            revolute chain of at most `aba_kernels.MAX_BODIES` joints).
 
     Friction is a `FrictionModel` (smooth, integrated explicitly) or a `StickSlipFriction`.
     For the latter each substep applies a Karnopp-style event rule per joint, with the diagonal
@@ -234,6 +243,7 @@ class PumaSimulator:
         ripple_cycles: float = 0.0,
         effort_source: str = 'applied',
         effort_noise: float | np.ndarray = 0.0,
+        dynamics: str = 'pinocchio',
     ) -> None:
         """Validate the configuration and allocate the work buffers; state starts at q = 0."""
         if not isinstance(model, pin.Model):
@@ -275,8 +285,26 @@ class PumaSimulator:
                     f'substep h={h} s (h·λ_max = {h * rate:.3g} >= 2): use velocity_scale > '
                     f'{vs_min:.3g} rad/s or more substeps'
                 )
+        if dynamics not in DYNAMICS:
+            raise ValueError(f'dynamics must be one of {DYNAMICS}, got {dynamics!r}')
+        dyn = None
+        if dynamics == 'compiled':
+            dyn = aba_kernels.chain_model(model)
+            if dyn is None:
+                raise ValueError(
+                    "dynamics='compiled' needs a serial or tree chain of at most "
+                    f'{aba_kernels.MAX_BODIES} revolute joints (RX, RY, RZ, unaligned); '
+                    "use dynamics='pinocchio' for this model")
         self.model = model
         self.data = model.createData()
+        self.dynamics = dynamics
+        self._dyn = dyn
+        if dyn is not None:
+            self._aba_scr = np.zeros((n + 1, aba_kernels.S_COLS))
+            aba_kernels.warm_up()
+            self._aba = self._aba_compiled
+        else:
+            self._aba = pin.aba
         self.friction = friction
         self.n = n
         self.dt = dt
@@ -433,6 +461,17 @@ class PumaSimulator:
             self._p_finish, range(self.substeps - 1), self._sensing, self._actuator_noise,
             self._ripple, self._ripple_arg, self._ripple_sin, self._ripple_gain, self._zero_n,
             self.effort_source == 'commanded', np.empty, np.sin)
+        if self._dyn is not None:
+            dyn, scr = self._dyn, self._aba_scr
+            self._p_step = pk.fast_entry(
+                aba_kernels.fused_step, z(), np.zeros((0, n)), 0, np.zeros((5, n)), b(), True,
+                z(), z(), w, c, f, sc, dyn.copy(), scr.copy(), 1)
+            self._aba_context = (
+                n, self._q, self._qd, self._work, self._consts, self._flags, self._scalars,
+                dyn, scr, self._p_step, self.substeps, self._sensing, self._actuator_noise,
+                self._ripple, self._ripple_arg, self._ripple_sin, self._ripple_gain,
+                self._zero_n, self.effort_source == 'commanded', np.empty, np.sin)
+            self._step_fused = self._step_fused_aba  # (an instance attribute: the method)
 
     # ------------------------------------------------------------------ state
     def _checked(self, name: str, x: object) -> np.ndarray:
@@ -620,9 +659,9 @@ class PumaSimulator:
                 if friction is not None:
                     friction.torque_into(qd, tau_f)
                     np.subtract(tau_applied, tau_f, out=tau_net)
-                    qdd = pin.aba(model, data, q, qd, tau_net)
+                    qdd = self._aba(model, data, q, qd, tau_net)
                 else:
-                    qdd = pin.aba(model, data, q, qd, tau_applied)
+                    qdd = self._aba(model, data, q, qd, tau_applied)
                 if qdd_true is None:
                     qdd_true = qdd  # Pinocchio returns a fresh array
                 np.multiply(qdd, h, out=buf)
@@ -717,7 +756,7 @@ class PumaSimulator:
             self._m_diag_arr
         # diag M(q) still cached from an earlier step: the value an event would fetch
         have_m = self._m_diag is not None and self._step - self._m_diag_step < 10
-        advance, aba = self._k_advance, pin.aba
+        advance, aba = self._k_advance, self._aba
         last = self.substeps - 1
         qdd_true = None
         for s in range(self.substeps):
@@ -835,11 +874,95 @@ class PumaSimulator:
                                        tau_applied, q_start, qd_start, tau_command, effort)
         return st
 
+    def _aba_compiled(self, model: pin.Model, data: pin.Data, q: np.ndarray, qd: np.ndarray,
+                      tau: np.ndarray) -> np.ndarray:
+        """
+        ``pin.aba(model, data, q, qd, tau)`` by `aba_kernels.aba` (``dynamics='compiled'``).
+
+        q (n,) rad, q̇ (n,) rad/s, τ (n,) N·m, float64 C-contiguous (the simulator's own
+        vectors); returns a fresh q̈ (n,) rad/s².  ``model`` and ``data`` are not used (this
+        simulator's model, as its chain).
+        """
+        out = np.empty(self.n)
+        aba_kernels.aba(self._dyn, q, qd, tau, out, self._aba_scr)
+        return out
+
+    def _step_fused_aba(self, cmd: np.ndarray) -> SimState:
+        """
+        `_step_fused` with ``dynamics='compiled'``: the whole step in one kernel call.
+
+        `aba_kernels.fused_step` does the actuation, every substep (the compiled ABA, the
+        event rule with diag M(q) compiled when an event needs it and it is not cached, the
+        integration), the bounds test, the copies and the sensing; q̈ of the first substep is
+        row 4 of the step's fresh (5, n) block (read-only, as the other four rows).  Python
+        only for the ripple's sine (numpy's, as on the other paths), the noise block, the
+        diag M cache's step and the exact bounds test near a bound.  The same IEEE operations
+        in the same order as `_step_compiled` and the numpy path with these dynamics
+        (test_speed7_plant.py).
+        """
+        (n, q, qd, w, c, f, sc, dyn, scr, p_step, substeps, sensing, use_noise, use_ripple,
+         arg, rsin, rgain, zero, commanded, empty, sin) = self._aba_context
+        state = self._state
+        q_start, qd_start = state.q, state.qd
+        out = empty((5, n))
+        if sensing:
+            qm, qdm = empty(n), empty(n)
+        else:
+            qm = qdm = zero  # (not written: sensing off)
+        i = self._block_i
+        if use_noise:
+            if i >= self._act_block.shape[0]:
+                self._act_block = self._act_rng.standard_normal((self._block, n))
+                self._act_block *= self.torque_noise
+                i = 0
+            self._block_i = i + 1
+        if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
+            if not self._ripple_ready:
+                np.multiply(rgain, q_start, out=arg)
+                arg += self._ripple_phase
+            sin(arg, rsin)
+            self._ripple_ready = False
+        if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
+            cmd = cmd.copy()
+        # diag M(q) still cached from an earlier step: the value an event would fetch
+        have_m = self._m_diag is not None and self._step - self._m_diag_step < 10
+        rc = p_step(cmd, self._act_block, i, out, self._stuck, have_m, qm, qdm, w, c, f, sc,
+                    dyn, scr, substeps)
+        if rc & 1:  # diag M(q) evaluated in this step (at its start's step count)
+            self._m_diag = w[plant_kernels.W_MDIAG].tolist()
+            self._m_diag_step = self._step
+        if rc & 2:  # near or beyond a bound: the exact check, then the rest of the step
+            t = self._end_step(q, qd, out[1])
+            out[2] = q
+            out[3] = qd
+            if sensing:
+                self._k_sense(out[2], out[3], self._quantise, self._inv_resolution,
+                              self.encoder_resolution, self._drive_velocity, self._q_counted,
+                              self._v_filtered, self._keep, self._vel_gain, qm, qdm)
+        else:
+            self._step += 1
+            t = self._step * self.dt
+            self._ripple_ready = use_ripple
+        out.setflags(write=False)
+        tau_command, tau_applied, q_new, qd_new, qdd_true = out  # read-only row views
+        if not (use_noise or use_ripple):
+            tau_applied = tau_command  # as the numpy path: one array (the same values)
+        if not sensing:
+            qm, qdm = q_new, qd_new
+        effort = tau_command if commanded else tau_applied
+        self._state = st = _make_state(t, self._step, q_new, qd_new, qm, qdm, qdd_true,
+                                       tau_applied, q_start, qd_start, tau_command, effort)
+        return st
+
     def _mass_diagonal(self, q: np.ndarray) -> list[float]:
         """Return diag M(q) (kg·m²) as a list, re-evaluated at most every 10 steps."""
         if self._m_diag is None or self._step - self._m_diag_step >= 10:
-            self._m_diag = pin.crba(self.model, self.data, q).diagonal().tolist()
-            self._m_diag_arr[:] = self._m_diag
+            if self._dyn is not None:
+                aba_kernels.mass_diagonal(self._dyn, q, self._aba_scr, self._m_diag_arr)
+                self._m_diag = self._m_diag_arr.tolist()
+            else:
+                self._m_diag = pin.crba(self.model, self.data, q).diagonal().tolist()
+                self._m_diag_arr[:] = self._m_diag
             self._m_diag_step = self._step
         return self._m_diag
 
@@ -875,7 +998,7 @@ class PumaSimulator:
                 elif x < 0.0:
                     y = x * ivs
                     tf[j] = cn[j] * (1.0 + rm1[j] * exp(-y * y)) + b[j] * x
-            qdd = pin.aba(model, data, q, qd, np.subtract(tau_applied, tf))
+            qdd = self._aba(model, data, q, qd, np.subtract(tau_applied, tf))
             if qdd_true is None:
                 qdd_true = qdd
             acc = qdd.tolist()
