@@ -52,14 +52,14 @@ import math
 
 import numpy as np
 import pinocchio as pin
-from sim_node import aba_kernels, plant_kernels
+from sim_node import plant_kernels
 from sim_node.friction import FrictionModel, StickSlipFriction
 
 __all__ = ['DYNAMICS', 'EFFORT_SOURCES', 'PumaSimulator', 'SimState',
            'SimulationDivergedError', 'VELOCITY_SOURCES']
 
 #: the forward dynamics of the plant: Pinocchio's ABA / CRBA (through boost.python), or the
-#: compiled ABA / diag M of `aba_kernels` (the same algorithms, another rounding; the whole
+#: compiled ABA / diag M of `plant_kernels` (the same algorithms, another rounding; the whole
 #: stick-slip step then runs in one compiled call)
 DYNAMICS = ('pinocchio', 'compiled')
 
@@ -204,9 +204,9 @@ class PumaSimulator:
             'measured' (the applied torque plus Gaussian noise of std ``effort_noise`` N·m).
         effort_noise: std of that measurement noise, scalar or (n,) N·m.
         dynamics: one of `DYNAMICS`: 'pinocchio' (default: ``pin.aba`` for q̈ and ``pin.crba``
-            for diag M) or 'compiled' (`aba_kernels.aba` / `aba_kernels.mass_diagonal`:
+            for diag M) or 'compiled' (`plant_kernels.aba` / `plant_kernels.mass_diagonal`:
             equal to Pinocchio's to rounding, ≈ 1e-15 relative, so a run's bits differ; a
-            revolute chain of at most `aba_kernels.MAX_BODIES` joints).
+            revolute chain of at most `plant_kernels.MAX_BODIES` joints).
 
     Friction is a `FrictionModel` (smooth, integrated explicitly) or a `StickSlipFriction`.
     For the latter each substep applies a Karnopp-style event rule per joint, with the diagonal
@@ -289,19 +289,19 @@ class PumaSimulator:
             raise ValueError(f'dynamics must be one of {DYNAMICS}, got {dynamics!r}')
         dyn = None
         if dynamics == 'compiled':
-            dyn = aba_kernels.chain_model(model)
+            dyn = plant_kernels.chain_model(model)
             if dyn is None:
                 raise ValueError(
                     "dynamics='compiled' needs a serial or tree chain of at most "
-                    f'{aba_kernels.MAX_BODIES} revolute joints (RX, RY, RZ, unaligned); '
+                    f'{plant_kernels.MAX_BODIES} revolute joints (RX, RY, RZ, unaligned); '
                     "use dynamics='pinocchio' for this model")
         self.model = model
         self.data = model.createData()
         self.dynamics = dynamics
         self._dyn = dyn
         if dyn is not None:
-            self._aba_scr = np.zeros((n + 1, aba_kernels.S_COLS))
-            aba_kernels.warm_up()
+            self._aba_scr = np.zeros((n + 1, plant_kernels.B_COLS))
+            plant_kernels.warm_up_dynamics()
             self._aba = self._aba_compiled
         else:
             self._aba = pin.aba
@@ -464,7 +464,7 @@ class PumaSimulator:
         if self._dyn is not None:
             dyn, scr = self._dyn, self._aba_scr
             self._p_step = pk.fast_entry(
-                aba_kernels.fused_step, z(), np.zeros((0, n)), 0, np.zeros((5, n)), b(), True,
+                plant_kernels.fused_step, z(), np.zeros((0, n)), 0, np.zeros((5, n)), b(), True,
                 z(), z(), w, c, f, sc, dyn.copy(), scr.copy(), 1)
             self._aba_context = (
                 n, self._q, self._qd, self._work, self._consts, self._flags, self._scalars,
@@ -877,21 +877,21 @@ class PumaSimulator:
     def _aba_compiled(self, model: pin.Model, data: pin.Data, q: np.ndarray, qd: np.ndarray,
                       tau: np.ndarray) -> np.ndarray:
         """
-        ``pin.aba(model, data, q, qd, tau)`` by `aba_kernels.aba` (``dynamics='compiled'``).
+        ``pin.aba(model, data, q, qd, tau)`` by `plant_kernels.aba` (``dynamics='compiled'``).
 
         q (n,) rad, q̇ (n,) rad/s, τ (n,) N·m, float64 C-contiguous (the simulator's own
         vectors); returns a fresh q̈ (n,) rad/s².  ``model`` and ``data`` are not used (this
         simulator's model, as its chain).
         """
         out = np.empty(self.n)
-        aba_kernels.aba(self._dyn, q, qd, tau, out, self._aba_scr)
+        plant_kernels.aba(self._dyn, q, qd, tau, out, self._aba_scr)
         return out
 
     def _step_fused_aba(self, cmd: np.ndarray) -> SimState:
         """
         `_step_fused` with ``dynamics='compiled'``: the whole step in one kernel call.
 
-        `aba_kernels.fused_step` does the actuation, every substep (the compiled ABA, the
+        `plant_kernels.fused_step` does the actuation, every substep (the compiled ABA, the
         event rule with diag M(q) compiled when an event needs it and it is not cached, the
         integration), the bounds test, the copies and the sensing; q̈ of the first substep is
         row 4 of the step's fresh (5, n) block (read-only, as the other four rows).  Python
@@ -958,7 +958,7 @@ class PumaSimulator:
         """Return diag M(q) (kg·m²) as a list, re-evaluated at most every 10 steps."""
         if self._m_diag is None or self._step - self._m_diag_step >= 10:
             if self._dyn is not None:
-                aba_kernels.mass_diagonal(self._dyn, q, self._aba_scr, self._m_diag_arr)
+                plant_kernels.mass_diagonal(self._dyn, q, self._aba_scr, self._m_diag_arr)
                 self._m_diag = self._m_diag_arr.tolist()
             else:
                 self._m_diag = pin.crba(self.model, self.data, q).diagonal().tolist()

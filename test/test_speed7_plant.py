@@ -29,7 +29,7 @@
 """
 The plant's compiled dynamics (issue 12, seventh pass) against Pinocchio and the numpy path.
 
-`aba_kernels.aba` / `mass_diagonal` against ``pin.aba`` / ``pin.crba`` on random states of the
+`plant_kernels.aba` / `mass_diagonal` against ``pin.aba`` / ``pin.crba`` on random states of the
 Puma models (the plant and the a-priori model as the scenario builds them, both shipped URDFs,
 zero armature) and of random revolute trees; `PumaSimulator` with ``dynamics='compiled'``
 (the whole step in one kernel call, `_step_fused_aba`) against its numpy path with the same
@@ -50,7 +50,7 @@ from inverse_dynamics_learner.params import ConfigError
 import numpy as np
 import pinocchio as pin
 import pytest
-from sim_node import aba_kernels, plant_kernels
+from sim_node import plant_kernels
 from sim_node.cli import load_run_config
 from sim_node.friction import FrictionModel, StickSlipFriction
 from sim_node.puma560 import build_model, default_puma560, perturbed_parameters, RigidBodyDynamics
@@ -120,10 +120,10 @@ MODELS = _models()
 def test_compiled_aba_and_mass_diagonal_equal_pinocchio(name):
     model = MODELS[name]
     data = model.createData()
-    dyn = aba_kernels.chain_model(model)
+    dyn = plant_kernels.chain_model(model)
     assert dyn is not None
     n = model.nv
-    scr = np.zeros((n + 1, aba_kernels.S_COLS))
+    scr = np.zeros((n + 1, plant_kernels.B_COLS))
     rng = np.random.default_rng(len(name))
     if 'zero_armature' in name:
         assert not np.any(model.armature)
@@ -135,12 +135,12 @@ def test_compiled_aba_and_mass_diagonal_equal_pinocchio(name):
         tau = rng.normal(scale=50.0 / scale, size=n)
         ref = pin.aba(model, data, q, qd, tau)
         out = np.full(n, np.nan)
-        aba_kernels.aba(dyn, q, qd, tau, out, scr)
+        plant_kernels.aba(dyn, q, qd, tau, out, scr)
         err = np.max(np.abs(out - ref)) / np.max(np.abs(ref))
         worst_aba = max(worst_aba, err)
         m_ref = pin.crba(model, data, q).diagonal()
         m = np.full(n, np.nan)
-        aba_kernels.mass_diagonal(dyn, q, scr, m)
+        plant_kernels.mass_diagonal(dyn, q, scr, m)
         worst_m = max(worst_m, float(np.max(np.abs(m - m_ref) / np.abs(m_ref))))
     assert worst_aba <= 1e-12, worst_aba
     assert worst_m <= 1e-12, worst_m
@@ -153,19 +153,19 @@ def test_compiled_aba_sees_armature_and_gravity():
     for model in (MODEL, _zero_armature(MODEL)):
         m = model.copy()
         data = m.createData()
-        dyn = aba_kernels.chain_model(m)
-        scr = np.zeros((m.nv + 1, aba_kernels.S_COLS))
+        dyn = plant_kernels.chain_model(m)
+        scr = np.zeros((m.nv + 1, plant_kernels.B_COLS))
         for _ in range(50):
             q, qd, tau = rng.normal(size=6), rng.normal(size=6), rng.normal(scale=20, size=6)
             qdd = np.empty(6)
-            aba_kernels.aba(dyn, q, qd, tau, qdd, scr)
+            plant_kernels.aba(dyn, q, qd, tau, qdd, scr)
             back = pin.rnea(m, data, q, qd, qdd)
             assert np.allclose(back, tau, rtol=0, atol=1e-10 * np.max(np.abs(tau)))
     # the armature changes q̈ (so it is in the kernel), gravity too
     q, qd, tau = np.full(6, 0.3), np.zeros(6), np.zeros(6)
     a, b = np.empty(6), np.empty(6)
-    aba_kernels.aba(aba_kernels.chain_model(MODEL), q, qd, tau, a, np.zeros((7, 80)))
-    aba_kernels.aba(aba_kernels.chain_model(_zero_armature(MODEL)), q, qd, tau, b,
+    plant_kernels.aba(plant_kernels.chain_model(MODEL), q, qd, tau, a, np.zeros((7, 80)))
+    plant_kernels.aba(plant_kernels.chain_model(_zero_armature(MODEL)), q, qd, tau, b,
                     np.zeros((7, 80)))
     assert np.max(np.abs(a - b)) > 1e-3 and np.max(np.abs(a)) > 1e-2
 
@@ -174,7 +174,7 @@ def test_chain_model_refuses_unsupported_models():
     model = pin.Model()
     jid = model.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), 'slide')
     model.appendBodyToJoint(jid, pin.Inertia.Random(), pin.SE3.Identity())
-    assert aba_kernels.chain_model(model) is None
+    assert plant_kernels.chain_model(model) is None
     with pytest.raises(ValueError, match="dynamics='compiled' needs"):
         PumaSimulator(model, dynamics='compiled')
     for bad in ('Compiled', 'numba', '', None, 1):
