@@ -486,70 +486,173 @@ def _kinematics(dyn, q, qd, scr):  # noqa: ANN001, ANN202
         s[B_V + 5] = w2 + wq2
 
 
-def _add_congruence(dyn, scr, i, par):  # noqa: ANN001, ANN202
+def _add_congruence(dyn, scr, i, par):  # noqa: ANN001, ANN202, C901
     """
     IA of ``par`` += Xᵀ·IA_i·X, X the motion transform parent → body i (R, p of body i).
 
-    In two stages on the 3×3 blocks [[A, B], [Bᵀ, C]] of IA_i: rotation (R·A·Rᵀ, R·B·Rᵀ,
-    R·C·Rᵀ, with R body → parent), then the shift by p: [[A', B' − A'[p]×], [·ᵀ, C' +
-    [p]×B' − B''ᵀ[p]×]].  The last row of ``scr`` is the work space.
+    On the 3×3 blocks [[A, B], [Bᵀ, C]] of IA_i: the rotation to the parent frame (A' =
+    R·A·Rᵀ, B' = R·B·Rᵀ, C' = R·C·Rᵀ, R body → parent), then the shift by p: [[A', B''],
+    [B''ᵀ, C' + [p]×B' − B''ᵀ[p]×]] with B'' = B' − A'[p]×; straight-line code on locals
+    (the rows of ``scr`` may alias, so values are loaded once).
     """
-    nb = dyn.shape[0] - 1
     s = scr[i]
-    t = scr[nb]
     d = scr[par]
     px = dyn[i, D_P]
     py = dyn[i, D_P + 1]
     pz = dyn[i, D_P + 2]
-    for blk in range(3):  # A (rows 0-2, cols 0-2), B (rows 0-2, cols 3-5), C (rows 3-5, 3-5)
-        r0 = 3 if blk == 2 else 0
-        c0 = 0 if blk == 0 else 3
-        for r in range(3):  # T1 = M·Rᵀ
-            m0 = s[B_IA + 6 * (r0 + r) + c0]
-            m1 = s[B_IA + 6 * (r0 + r) + c0 + 1]
-            m2 = s[B_IA + 6 * (r0 + r) + c0 + 2]
-            for k in range(3):
-                t[B_T + 3 * r + k] = (m0 * s[B_ROT + 3 * k] + m1 * s[B_ROT + 3 * k + 1]
-                                      + m2 * s[B_ROT + 3 * k + 2])
-        for r in range(3):  # M' = R·T1
-            a0 = s[B_ROT + 3 * r]
-            a1 = s[B_ROT + 3 * r + 1]
-            a2 = s[B_ROT + 3 * r + 2]
-            for k in range(3):
-                t[B_X + 9 * blk + 3 * r + k] = (a0 * t[B_T + k] + a1 * t[B_T + 3 + k]
-                                                + a2 * t[B_T + 6 + k])
-    ra = B_X
-    rb = B_X + 9
-    rc = B_X + 18
-    for r in range(3):  # B'' = B' − A'[p]× (row r: A'_r × p)
-        a0 = t[ra + 3 * r]
-        a1 = t[ra + 3 * r + 1]
-        a2 = t[ra + 3 * r + 2]
-        t[B_T + 3 * r] = t[rb + 3 * r] - (a1 * pz - a2 * py)
-        t[B_T + 3 * r + 1] = t[rb + 3 * r + 1] - (a2 * px - a0 * pz)
-        t[B_T + 3 * r + 2] = t[rb + 3 * r + 2] - (a0 * py - a1 * px)
-    for k in range(3):  # [p]×B' (column k: p × B'_k) into B_T + 9
-        b0 = t[rb + k]
-        b1 = t[rb + 3 + k]
-        b2 = t[rb + 6 + k]
-        t[B_T + 9 + k] = py * b2 - pz * b1
-        t[B_T + 12 + k] = pz * b0 - px * b2
-        t[B_T + 15 + k] = px * b1 - py * b0
-    for r in range(3):  # B''ᵀ[p]× (row r: B''_col r × p) into B_T + 18
-        x0 = t[B_T + r]
-        x1 = t[B_T + 3 + r]
-        x2 = t[B_T + 6 + r]
-        t[B_T + 18 + 3 * r] = x1 * pz - x2 * py
-        t[B_T + 18 + 3 * r + 1] = x2 * px - x0 * pz
-        t[B_T + 18 + 3 * r + 2] = x0 * py - x1 * px
-    for r in range(3):
-        for k in range(3):
-            bpp = t[B_T + 3 * r + k]
-            d[B_IA + 6 * r + k] += t[ra + 3 * r + k]
-            d[B_IA + 6 * r + 3 + k] += bpp
-            d[B_IA + 6 * (3 + k) + r] += bpp
-            d[B_IA + 6 * (3 + r) + 3 + k] += (t[rc + 3 * r + k] + t[B_T + 9 + 3 * r + k]
-                                              - t[B_T + 18 + 3 * r + k])
+    r00 = s[B_ROT + 0]
+    r01 = s[B_ROT + 1]
+    r02 = s[B_ROT + 2]
+    r10 = s[B_ROT + 3]
+    r11 = s[B_ROT + 4]
+    r12 = s[B_ROT + 5]
+    r20 = s[B_ROT + 6]
+    r21 = s[B_ROT + 7]
+    r22 = s[B_ROT + 8]
+    a00 = s[B_IA + 0]
+    a01 = s[B_IA + 1]
+    a02 = s[B_IA + 2]
+    a10 = s[B_IA + 6]
+    a11 = s[B_IA + 7]
+    a12 = s[B_IA + 8]
+    a20 = s[B_IA + 12]
+    a21 = s[B_IA + 13]
+    a22 = s[B_IA + 14]
+    b00 = s[B_IA + 3]
+    b01 = s[B_IA + 4]
+    b02 = s[B_IA + 5]
+    b10 = s[B_IA + 9]
+    b11 = s[B_IA + 10]
+    b12 = s[B_IA + 11]
+    b20 = s[B_IA + 15]
+    b21 = s[B_IA + 16]
+    b22 = s[B_IA + 17]
+    c00 = s[B_IA + 21]
+    c01 = s[B_IA + 22]
+    c02 = s[B_IA + 23]
+    c10 = s[B_IA + 27]
+    c11 = s[B_IA + 28]
+    c12 = s[B_IA + 29]
+    c20 = s[B_IA + 33]
+    c21 = s[B_IA + 34]
+    c22 = s[B_IA + 35]
+    t00 = a00 * r00 + a01 * r01 + a02 * r02
+    t01 = a00 * r10 + a01 * r11 + a02 * r12
+    t02 = a00 * r20 + a01 * r21 + a02 * r22
+    t10 = a10 * r00 + a11 * r01 + a12 * r02
+    t11 = a10 * r10 + a11 * r11 + a12 * r12
+    t12 = a10 * r20 + a11 * r21 + a12 * r22
+    t20 = a20 * r00 + a21 * r01 + a22 * r02
+    t21 = a20 * r10 + a21 * r11 + a22 * r12
+    t22 = a20 * r20 + a21 * r21 + a22 * r22
+    ap00 = r00 * t00 + r01 * t10 + r02 * t20
+    ap01 = r00 * t01 + r01 * t11 + r02 * t21
+    ap02 = r00 * t02 + r01 * t12 + r02 * t22
+    ap10 = r10 * t00 + r11 * t10 + r12 * t20
+    ap11 = r10 * t01 + r11 * t11 + r12 * t21
+    ap12 = r10 * t02 + r11 * t12 + r12 * t22
+    ap20 = r20 * t00 + r21 * t10 + r22 * t20
+    ap21 = r20 * t01 + r21 * t11 + r22 * t21
+    ap22 = r20 * t02 + r21 * t12 + r22 * t22
+    t00 = b00 * r00 + b01 * r01 + b02 * r02
+    t01 = b00 * r10 + b01 * r11 + b02 * r12
+    t02 = b00 * r20 + b01 * r21 + b02 * r22
+    t10 = b10 * r00 + b11 * r01 + b12 * r02
+    t11 = b10 * r10 + b11 * r11 + b12 * r12
+    t12 = b10 * r20 + b11 * r21 + b12 * r22
+    t20 = b20 * r00 + b21 * r01 + b22 * r02
+    t21 = b20 * r10 + b21 * r11 + b22 * r12
+    t22 = b20 * r20 + b21 * r21 + b22 * r22
+    bp00 = r00 * t00 + r01 * t10 + r02 * t20
+    bp01 = r00 * t01 + r01 * t11 + r02 * t21
+    bp02 = r00 * t02 + r01 * t12 + r02 * t22
+    bp10 = r10 * t00 + r11 * t10 + r12 * t20
+    bp11 = r10 * t01 + r11 * t11 + r12 * t21
+    bp12 = r10 * t02 + r11 * t12 + r12 * t22
+    bp20 = r20 * t00 + r21 * t10 + r22 * t20
+    bp21 = r20 * t01 + r21 * t11 + r22 * t21
+    bp22 = r20 * t02 + r21 * t12 + r22 * t22
+    t00 = c00 * r00 + c01 * r01 + c02 * r02
+    t01 = c00 * r10 + c01 * r11 + c02 * r12
+    t02 = c00 * r20 + c01 * r21 + c02 * r22
+    t10 = c10 * r00 + c11 * r01 + c12 * r02
+    t11 = c10 * r10 + c11 * r11 + c12 * r12
+    t12 = c10 * r20 + c11 * r21 + c12 * r22
+    t20 = c20 * r00 + c21 * r01 + c22 * r02
+    t21 = c20 * r10 + c21 * r11 + c22 * r12
+    t22 = c20 * r20 + c21 * r21 + c22 * r22
+    cp00 = r00 * t00 + r01 * t10 + r02 * t20
+    cp01 = r00 * t01 + r01 * t11 + r02 * t21
+    cp02 = r00 * t02 + r01 * t12 + r02 * t22
+    cp10 = r10 * t00 + r11 * t10 + r12 * t20
+    cp11 = r10 * t01 + r11 * t11 + r12 * t21
+    cp12 = r10 * t02 + r11 * t12 + r12 * t22
+    cp20 = r20 * t00 + r21 * t10 + r22 * t20
+    cp21 = r20 * t01 + r21 * t11 + r22 * t21
+    cp22 = r20 * t02 + r21 * t12 + r22 * t22
+    bb00 = bp00 - (ap01 * pz - ap02 * py)
+    bb01 = bp01 - (ap02 * px - ap00 * pz)
+    bb02 = bp02 - (ap00 * py - ap01 * px)
+    bb10 = bp10 - (ap11 * pz - ap12 * py)
+    bb11 = bp11 - (ap12 * px - ap10 * pz)
+    bb12 = bp12 - (ap10 * py - ap11 * px)
+    bb20 = bp20 - (ap21 * pz - ap22 * py)
+    bb21 = bp21 - (ap22 * px - ap20 * pz)
+    bb22 = bp22 - (ap20 * py - ap21 * px)
+    u00 = py * bp20 - pz * bp10
+    u10 = pz * bp00 - px * bp20
+    u20 = px * bp10 - py * bp00
+    u01 = py * bp21 - pz * bp11
+    u11 = pz * bp01 - px * bp21
+    u21 = px * bp11 - py * bp01
+    u02 = py * bp22 - pz * bp12
+    u12 = pz * bp02 - px * bp22
+    u22 = px * bp12 - py * bp02
+    v00 = bb10 * pz - bb20 * py
+    v01 = bb20 * px - bb00 * pz
+    v02 = bb00 * py - bb10 * px
+    v10 = bb11 * pz - bb21 * py
+    v11 = bb21 * px - bb01 * pz
+    v12 = bb01 * py - bb11 * px
+    v20 = bb12 * pz - bb22 * py
+    v21 = bb22 * px - bb02 * pz
+    v22 = bb02 * py - bb12 * px
+    d[B_IA + 0] += ap00
+    d[B_IA + 3] += bb00
+    d[B_IA + 18] += bb00
+    d[B_IA + 21] += cp00 + u00 - v00
+    d[B_IA + 1] += ap01
+    d[B_IA + 4] += bb01
+    d[B_IA + 24] += bb01
+    d[B_IA + 22] += cp01 + u01 - v01
+    d[B_IA + 2] += ap02
+    d[B_IA + 5] += bb02
+    d[B_IA + 30] += bb02
+    d[B_IA + 23] += cp02 + u02 - v02
+    d[B_IA + 6] += ap10
+    d[B_IA + 9] += bb10
+    d[B_IA + 19] += bb10
+    d[B_IA + 27] += cp10 + u10 - v10
+    d[B_IA + 7] += ap11
+    d[B_IA + 10] += bb11
+    d[B_IA + 25] += bb11
+    d[B_IA + 28] += cp11 + u11 - v11
+    d[B_IA + 8] += ap12
+    d[B_IA + 11] += bb12
+    d[B_IA + 31] += bb12
+    d[B_IA + 29] += cp12 + u12 - v12
+    d[B_IA + 12] += ap20
+    d[B_IA + 15] += bb20
+    d[B_IA + 20] += bb20
+    d[B_IA + 33] += cp20 + u20 - v20
+    d[B_IA + 13] += ap21
+    d[B_IA + 16] += bb21
+    d[B_IA + 26] += bb21
+    d[B_IA + 34] += cp21 + u21 - v21
+    d[B_IA + 14] += ap22
+    d[B_IA + 17] += bb22
+    d[B_IA + 32] += bb22
+    d[B_IA + 35] += cp22 + u22 - v22
 
 
 def _aba(dyn, q, qd, tau, qdd, scr):  # noqa: ANN001, ANN202
