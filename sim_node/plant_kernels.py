@@ -850,8 +850,6 @@ _mass_diagonal = mass_diagonal
 fused_step = _jit(_fused_step)
 
 
-
-
 def fast_entry(kernel: Any, *example: Any) -> Any:
     """
     Return ``kernel``'s compiled entry point for the argument types of ``example``.
@@ -906,9 +904,9 @@ def warm_up() -> None:
 
 
 def warm_up_dynamics() -> None:
-    """Compile (or load from the cache) the kernels once per process (a one-joint chain)."""
-    global _WARM
-    if _WARM or not AVAILABLE:
+    """Compile (or load from the cache) the dynamics' kernels once per process (one joint)."""
+    global _WARM_DYNAMICS
+    if _WARM_DYNAMICS or not AVAILABLE:
         return
     warm_up()
     n = 1

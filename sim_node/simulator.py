@@ -28,7 +28,11 @@
 
 
 """
-Puma 560 plant: forward dynamics (Pinocchio ABA) with friction, stepped at a fixed rate.
+Puma 560 plant: forward dynamics (ABA) with friction, stepped at a fixed rate.
+
+The ABA and diag M(q) are Pinocchio's (``dynamics='pinocchio'``, this class's default) or the
+compiled ones of `plant_kernels` (``dynamics='compiled'``, the scenario's default
+``puma_sim.dynamics``: equal to rounding, and the whole stick-slip step in one kernel call).
 
 The commanded torque is clamped to the effort limits and held constant over the step (zero-order
 hold). Each step of ``dt`` is split into ``substeps`` semi-implicit Euler substeps of

@@ -166,7 +166,7 @@ def test_compiled_aba_sees_armature_and_gravity():
     a, b = np.empty(6), np.empty(6)
     plant_kernels.aba(plant_kernels.chain_model(MODEL), q, qd, tau, a, np.zeros((7, 80)))
     plant_kernels.aba(plant_kernels.chain_model(_zero_armature(MODEL)), q, qd, tau, b,
-                    np.zeros((7, 80)))
+                      np.zeros((7, 80)))
     assert np.max(np.abs(a - b)) > 1e-3 and np.max(np.abs(a)) > 1e-2
 
 
@@ -187,6 +187,7 @@ def test_dynamics_parameter_is_in_the_schema_and_builds_the_simulator():
     assert spec.default == 'pinocchio' and spec.description
     for name in ('asterisk.yaml', 'ideal.yaml'):
         assert load_run_config(str(CONFIG_DIR / name), [])['puma_sim']['dynamics'] == 'pinocchio'
+    assert load_run_config(None, [])['puma_sim']['dynamics'] == 'pinocchio'
     for value in ('pinocchio', 'compiled'):
         cfg = load_run_config(None, [f'puma_sim.dynamics={value}'])
         sim = build_simulator(cfg['puma_sim'])
@@ -408,3 +409,20 @@ def test_numpy_path_uses_the_selected_dynamics():
     a, b = paths['compiled'], paths['pinocchio']
     assert np.allclose(a.q, b.q, rtol=0, atol=1e-9)
     assert a.qdd_true.tobytes() != b.qdd_true.tobytes()  # (another rounding: it is used)
+
+
+@needs_numba
+def test_compiled_dynamics_are_compiled_at_construction_not_in_the_loop():
+    # every configuration (stick-slip fused, noisy, smooth friction on the numpy path, no
+    # friction): after the constructor no kernel gains a specialisation while stepping
+    kernels = (plant_kernels.aba, plant_kernels.mass_diagonal, plant_kernels.fused_step)
+    for friction, kw in ((StickSlipFriction.from_parameters(PARAMS), {}),
+                         (StickSlipFriction.from_parameters(PARAMS), {'position_noise': 1e-4}),
+                         (FrictionModel.from_parameters(PARAMS), {}), (None, {})):
+        sim = PumaSimulator(MODEL, friction, dynamics='compiled', **kw)
+        sim.reset(Q0, QD0)
+        before = [len(k.overloads) for k in kernels]
+        rbd = RigidBodyDynamics(MODEL)
+        for k in range(300):
+            sim.step(_torques(sim, rbd, k + 600))
+        assert [len(k.overloads) for k in kernels] == before
