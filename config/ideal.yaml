@@ -5,7 +5,7 @@ puma_sim:
     joint_names: ["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6"]  # joint names
     rate_hz: 1000.0  # [Hz] plant step rate (1/dt)
     substeps: 2  # semi-implicit Euler substeps per step
-    dynamics: "pinocchio"  # forward dynamics of the plant: pinocchio (Pinocchio's ABA and CRBA) or compiled (the same algorithms compiled with numba, the whole step in one call; equal to rounding, about 1e-15 relative, so runs differ in their bits)
+    dynamics: "compiled"  # forward dynamics of the plant: pinocchio (Pinocchio's ABA and CRBA) or compiled (the same algorithms compiled with numba, the whole step in one call; equal to rounding, about 1e-15 relative, so runs differ in their bits)
     friction: true  # simulate joint friction
     friction_model: "smooth"  # plant friction law: stick_slip (Coulomb + stiction + Stribeck + viscous, exact sign law) or smooth (the tanh-smoothed viscous + Coulomb of the prior)
     coulomb_velocity_scale: 0.05  # [rad/s] tanh smoothing scale of Coulomb friction (smooth model; also the prior)

@@ -93,7 +93,7 @@ PUMA_SIM_SCHEMA = ParamSchema(
         ParamSpec('joint_names', 'list[str]', DEFAULT_JOINT_NAMES, '', 'joint names'),
         ParamSpec('rate_hz', float, 1000.0, 'Hz', 'plant step rate (1/dt)', '>0'),
         ParamSpec('substeps', int, 2, '', 'semi-implicit Euler substeps per step', '[1, 100]'),
-        ParamSpec('dynamics', str, 'pinocchio', '',
+        ParamSpec('dynamics', str, 'compiled', '',
                   "forward dynamics of the plant: pinocchio (Pinocchio's ABA and CRBA) or "
                   'compiled (the same algorithms compiled with numba, the whole step in one '
                   'call; equal to rounding, about 1e-15 relative, so runs differ in their bits)',

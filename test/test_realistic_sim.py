@@ -389,9 +389,10 @@ def test_ideal_world_plant_is_the_old_plant() -> None:
     """The ideal world's plant gives the old plant's states for a fixed torque sequence."""
     ideal = world_config('ideal')['puma_sim']
     new = build_simulator(ideal)
+    # (the same forward dynamics, puma_sim.dynamics: the ideal world does not choose them)
     old = PumaSimulator(build_model(default_puma560()),
                         FrictionModel.from_parameters(default_puma560(), velocity_scale=0.05),
-                        dt=1e-3, substeps=2, seed=0)
+                        dt=1e-3, substeps=2, seed=0, dynamics=ideal['dynamics'])
     rng = np.random.default_rng(7)
     new.reset(Q0)
     old.reset(Q0)

@@ -184,10 +184,10 @@ def test_chain_model_refuses_unsupported_models():
 
 def test_dynamics_parameter_is_in_the_schema_and_builds_the_simulator():
     spec = PUMA_SIM_SCHEMA['dynamics']
-    assert spec.default == 'pinocchio' and spec.description
+    assert spec.default == 'compiled' and spec.description
     for name in ('asterisk.yaml', 'ideal.yaml'):
-        assert load_run_config(str(CONFIG_DIR / name), [])['puma_sim']['dynamics'] == 'pinocchio'
-    assert load_run_config(None, [])['puma_sim']['dynamics'] == 'pinocchio'
+        assert load_run_config(str(CONFIG_DIR / name), [])['puma_sim']['dynamics'] == 'compiled'
+    assert load_run_config(None, [])['puma_sim']['dynamics'] == 'compiled'
     for value in ('pinocchio', 'compiled'):
         cfg = load_run_config(None, [f'puma_sim.dynamics={value}'])
         sim = build_simulator(cfg['puma_sim'])
