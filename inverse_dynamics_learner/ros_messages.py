@@ -541,6 +541,27 @@ def joint_trajectory(
     return msg
 
 
+def _joint_trajectory_trusted(stamp_ns: int, names: list[str], times: np.ndarray,
+                              blocks: tuple[np.ndarray | None, ...]) -> Any:
+    """
+    `joint_trajectory` (empty frame id) of arguments its caller guarantees valid; no checks.
+
+    The caller guarantees: ``stamp_ns`` an int >= 0 ns; ``names`` a new list of n valid,
+    distinct joint names that no one else holds; ``times`` a new int64 (K,) array, >= 0 and
+    strictly increasing, that no one else holds; ``blocks`` the four fields (positions,
+    velocities, accelerations, efforts), each a new finite float64 C-contiguous (K, n) array
+    (or row blocks of one new array) that no one else holds and no one writes, or None.
+    The message is then the one `joint_trajectory` makes of the same values (its points made
+    from the blocks when first read; the same CDR and parse).
+    """
+    msg = _new(JointTrajectory)
+    msg.header = _make_header(ns_to_time(stamp_ns), '')
+    msg.joint_names = names
+    msg.__msgtype__ = JOINT_TRAJECTORY
+    msg.__dict__[_BLOCKS] = [times, blocks, None, None, None]
+    return msg
+
+
 _MATRIX_ARGS = ('positions', 'velocities', 'accelerations', 'efforts')
 
 

@@ -149,6 +149,9 @@ class ControllerComponent:
         self._n_samples = int(trajectory.n_samples)
         self._origin_ns = 0  # time of the trajectory's sample 0
         self._window_times: dict[int, np.ndarray] = {}  # /reference relative times, ns
+        # per trajectory: (trajectory, its q, q̇, q̈ tables, their (3, N, n) stack or None)
+        self._ref_tables: dict[int, tuple[Any, ...]] = {}
+        self._ref_names: list[str] | None = None  # the checked names the stacks were made for
         self._next: tuple[JointTrajectory, int] | None = None  # scheduled switch
         self.joint_names = list(joint_names)
         self.n_joints = n
@@ -269,6 +272,41 @@ class ControllerComponent:
             self._next = None
 
     # ------------------------------------------------------------------ update
+    def _window_table(self, traj: JointTrajectory) -> np.ndarray | None:
+        """
+        Return the read-only (3, N, n) stack of ``traj``'s q, q̇, q̈ tables, or None.
+
+        Made once per trajectory (and its three tables, by identity) when each table is a
+        read-only float64 (N, n) array, all finite (as `JointTrajectory` stores them) and
+        the joint names pass `joint_trajectory`'s checks; None otherwise (or once the names
+        changed), and `_reference_message` then takes `joint_trajectory` (its checks, its
+        errors).  The tables are never written (read-only), so the stack stays equal to them.
+        """
+        q, qd, qdd = traj.q, traj.qd, traj.qdd
+        ctx = self._ref_tables.get(id(traj))
+        if ctx is not None and ctx[0] is traj and ctx[1] is q and ctx[2] is qd \
+                and ctx[3] is qdd:
+            return ctx[4] if self.joint_names == self._ref_names else None
+        table = None
+        n = self.n_joints
+        try:
+            names = list(rm._checked_names(tuple(self.joint_names), 'names'))
+        except (TypeError, ValueError):
+            names = None
+        if names is not None and len(names) == n and all(
+                type(a) is np.ndarray and a.dtype == np.float64 and a.ndim == 2
+                and a.shape == q.shape and a.shape[1] == n and not a.flags.writeable
+                for a in (q, qd, qdd)):
+            stack = np.stack((q, qd, qdd))
+            if np.isfinite(stack).all():
+                table = stack
+                table.setflags(write=False)
+                self._ref_names = names
+        if len(self._ref_tables) >= 4:
+            self._ref_tables.clear()
+        self._ref_tables[id(traj)] = (traj, q, qd, qdd, table)  # (holds traj: a unique id)
+        return table if table is not None and self.joint_names == self._ref_names else None
+
     def _reference_message(self, now_ns: int) -> Any:
         step = self.period_ns
         first = now_ns + (0 if now_ns == 0 else self.reference_period_ns)
@@ -284,6 +322,14 @@ class ControllerComponent:
             times = np.arange(count, dtype=np.int64) * step + (first - now_ns)
             self._window_times[first - now_ns] = times
         i0 = (k0 - origin // step) % traj.n_samples
+        table = self._window_table(traj)
+        if table is not None and i0 + count <= table.shape[1]:
+            # the window does not wrap: one copy of the rows of the prepared (3, N, n) table,
+            # whose three (count, n) blocks are the message's fields (what `joint_trajectory`
+            # makes of the row slices below: the same values, row blocks of one new array)
+            w = table[:, i0:i0 + count].copy()
+            return rm._joint_trajectory_trusted(now_ns, self._ref_names.copy(), times.copy(),
+                                                (w[0], w[1], w[2], None))
         if i0 + count <= traj.n_samples:  # the window does not wrap: row slices, no gather
             q, qd, qdd = traj.q[i0:i0 + count], traj.qd[i0:i0 + count], \
                 traj.qdd[i0:i0 + count]
