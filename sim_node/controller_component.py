@@ -183,6 +183,7 @@ class ControllerComponent:
         # the PD(+FF) laws on the compiled kernel (bit for bit the numpy expressions below)
         self._compiled = control_kernels.AVAILABLE and control != 'computed_torque'
         self._zero_n = np.zeros(n)
+        self._tau_scratch = np.empty(n)  # the compiled law's torque, before its command copy
         self._zero_n.flags.writeable = False  # (like the stored feedforward rows: one type)
         self._pd = control_kernels.pd_command
         self._pd_traj: JointTrajectory | None = None  # the trajectory `_pd` is bound for
@@ -340,21 +341,21 @@ class ControllerComponent:
 
     def update(self, now_ns: int) -> list[tuple[str, Any]]:
         """Publish the reference (every reference period) and the torque command for now."""
-        out: list[tuple[str, Any]] = []
-        if now_ns % self.reference_period_ns == 0:
-            out.append((REFERENCE, self._reference_message(now_ns)))
+        if now_ns % self.reference_period_ns:
+            out: list[tuple[str, Any]] = []
+        else:
+            out = [(REFERENCE, self._reference_message(now_ns))]
         if self._q is None:
             return out  # no joint state yet: nothing to control
         if self._next is not None:
             self._maybe_switch(now_ns)
         traj = self.trajectory
-        if self._origin_ns:  # after a switch_trajectory
-            i = ((now_ns - self._origin_ns) // self.period_ns) % self._n_samples
-        else:
-            i = (now_ns // self.period_ns) % self._n_samples
+        # (origin 0 until a switch_trajectory)
+        i = ((now_ns - self._origin_ns) // self.period_ns) % self._n_samples
         ff = self._ff
         tau_ff = ff.pop(now_ns, None)
-        if self.control == 'pd':
+        control = self.control
+        if control == 'pd':
             tau_ff = None  # feedforward ignored
         oldest = self._ff_oldest  # a lower bound of the stored times (None: nothing stored)
         if oldest == now_ns:  # the oldest point was now's: a bound of the rest, not below now
@@ -371,14 +372,14 @@ class ControllerComponent:
             for t in [t for t in ff if t < now_ns]:
                 del ff[t]
             self._ff_oldest = min(ff) if ff else None
-        if tau_ff is None and self.control != 'pd':
+        if tau_ff is None and control != 'pd':
             self.feedforward_missing += 1
             if not self._missing_logged and now_ns > 0:
                 LOGGER.warning('no feedforward for t = %.3f s: feedback only', now_ns * 1e-9)
                 self._missing_logged = True
         if self._compiled:
-            n = self.n_joints
-            e, tau = np.empty(n), np.empty(n)
+            # (tau: the component's scratch, copied into the command below)
+            e, tau = np.empty(self.n_joints), self._tau_scratch
             kernel = self._pd if traj is self._pd_traj else control_kernels.pd_command
             total = kernel(
                 traj.q, traj.qd, i, self._q, self._qd, self.kp, self.kd,

@@ -143,3 +143,36 @@ def test_reference_falls_back_when_tables_or_names_are_not_the_trusted_ones():
     assert rm.serialize(msg) == rm.serialize(_expected(2 * REF, traj2, 0, names))
     # a deep copy of a fast message is the same message
     _same(copy.deepcopy(ctrl._reference_message(0)), _expected(0, traj, 0))
+
+
+def test_commands_are_the_numpy_laws_and_stay_unchanged_after_later_steps():
+    rng = np.random.default_rng(11)
+    traj = _traj(rng, 137)
+    fast, ref = _ctrl(traj), _ctrl(traj)
+    ref._compiled = False  # the numpy expressions
+    kept = []
+    for k in range(250):
+        now = k * STEP
+        if k % 10 == 0:  # feedforward for the next 20 steps, as the learner sends it
+            ff = rm.joint_trajectory(now, list(JOINT_NAMES), np.arange(20) * STEP,
+                                     rng.normal(size=(20, 6)), None, None,
+                                     rng.normal(scale=30.0, size=(20, 6)))
+            for c in (fast, ref):
+                c.receive('/feedforward', ff)
+        js = rm.joint_state(now + 1, list(JOINT_NAMES), rng.normal(size=6),
+                            rng.normal(size=6), np.zeros(6))
+        for c in (fast, ref):
+            c.receive('/joint_states', js)
+        a, b = fast.update(now), ref.update(now)
+        assert [t for t, _ in a] == [t for t, _ in b]
+        cmd_a, cmd_b = a[-1][1], b[-1][1]
+        np.testing.assert_array_equal(cmd_a.data, cmd_b.data)
+        np.testing.assert_array_equal(fast.last_error, ref.last_error)
+        np.testing.assert_array_equal(fast.last_tau, ref.last_tau)
+        assert fast.last_tau is cmd_a.data and not fast.last_tau.flags.writeable
+        kept.append((cmd_a, cmd_a.data.copy(), fast.last_error, fast.last_error.copy()))
+    assert fast.feedforward_missing == ref.feedforward_missing
+    for cmd, data, err, err_copy in kept:  # nothing of a step is written by a later one
+        np.testing.assert_array_equal(cmd.data, data)
+        np.testing.assert_array_equal(err, err_copy)
+    assert len({id(c.data) for c, *_ in kept}) == len(kept)
