@@ -396,6 +396,8 @@ def _joint_state_trusted(stamp_ns: int, names: list[str], checked: tuple[str, ..
 # `parse_joint_state` (the producer guaranteed float64 (n,) finite data, and no one can have
 # written it since); anything else is parsed by `parse_joint_state`.
 _SEALED_JS: tuple[Any, ...] = (None, None, None, None, None)  # (msg, p, v, e, names)
+# (the last `checked` tuple sealed, and its private list: the record's names, never written)
+_SEALED_NAMES: tuple[Any, Any] = (None, None)
 _frombuffer = np.frombuffer
 
 
@@ -412,19 +414,30 @@ def _joint_state_sealed(stamp_ns: int, names: list[str], checked: tuple[str, ...
     trusted builder's conditions fail (names changed, stamp not an int in range) the public
     `joint_state` runs (its checks and errors) and nothing is sealed.
     """
-    global _SEALED_JS
+    global _SEALED_JS, _SEALED_NAMES
+    ck, private = _SEALED_NAMES
+    if checked is not ck:  # (the sealed names as a private list, made once per `checked`)
+        _SEALED_NAMES = ck, private = checked, list(checked)
     if type(stamp_ns) is not int or not 0 <= stamp_ns <= _MAX_STAMP_NS \
-            or type(names) is not list or len(names) != len(checked) \
-            or tuple(names) != checked:
+            or type(names) is not list or names != private:
         return joint_state(stamp_ns, names, position, velocity, effort)
+    # (`_make_header(_make_time(...), '')` inline: the same objects, two calls fewer)
+    t = _new(Time)
+    t.sec = stamp_ns // _NS
+    t.nanosec = stamp_ns % _NS
+    t.__msgtype__ = _TIME_T
+    h = _new(Header)
+    h.stamp = t
+    h.frame_id = ''
+    h.__msgtype__ = _HEADER_T
     msg = _new(JointState)
-    msg.header = _make_header(_make_time(stamp_ns // _NS, stamp_ns % _NS), '')
+    msg.header = h
     msg.name = list(checked)
     msg.position = p = _frombuffer(position.tobytes())
     msg.velocity = v = _frombuffer(velocity.tobytes())
     msg.effort = e = _frombuffer(effort.tobytes())
     msg.__msgtype__ = JOINT_STATE
-    _SEALED_JS = (msg, p, v, e, list(checked))
+    _SEALED_JS = (msg, p, v, e, private)
     return msg
 
 
@@ -458,8 +471,12 @@ def _clock_trusted(stamp_ns: int) -> Any:
     """`clock` of an int stamp (ns) without `ns_to_time`'s checks; the same message object."""
     if type(stamp_ns) is not int or not 0 <= stamp_ns <= _MAX_STAMP_NS:
         return clock(stamp_ns)  # (converts, or raises naming the stamp)
+    t = _new(Time)  # (`_make_time` inline)
+    t.sec = stamp_ns // _NS
+    t.nanosec = stamp_ns % _NS
+    t.__msgtype__ = _TIME_T
     msg = _new(Clock)
-    msg.clock = _make_time(stamp_ns // _NS, stamp_ns % _NS)
+    msg.clock = t
     msg.__msgtype__ = CLOCK
     return msg
 
