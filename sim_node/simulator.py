@@ -116,8 +116,24 @@ class SimState:
     effort_measured: np.ndarray
 
 
-_STATE_SETTERS = tuple(getattr(SimState, f.name).__set__ for f in fields(SimState))
 _new_object = object.__new__
+
+
+class _StateBuilder:
+    """
+    A mutable twin of `SimState`'s layout (the same slots, in the same order), for `_make_state`.
+
+    An instance is filled by plain slot stores and then becomes a `SimState` by ``__class__``
+    assignment, which Python allows between classes of identical layout: the result is a
+    genuine `SimState` (frozen again from then on), the object the dataclass ``__init__``
+    makes, built in about half the time of the slot descriptors' ``__set__`` calls.
+    """
+
+    __slots__ = SimState.__slots__
+
+
+# (the twin must have exactly SimState's fields as its slots, in declaration order)
+assert _StateBuilder.__slots__ == tuple(f.name for f in fields(SimState))
 
 
 def _make_state(time: float, step: int, q: np.ndarray, qd: np.ndarray, q_measured: np.ndarray,
@@ -127,23 +143,23 @@ def _make_state(time: float, step: int, q: np.ndarray, qd: np.ndarray, q_measure
     """
     Return ``SimState(time, step, q, ...)`` without the frozen dataclass's ``__init__``.
 
-    The same object (fields set through the slots' descriptors, which the frozen
-    ``__setattr__`` does not guard): ≈ 2 µs instead of ≈ 3.5 µs per step.
+    The same object (the fields stored in a `_StateBuilder`, which then becomes a `SimState`):
+    ≈ 0.5 µs instead of ≈ 3.5 µs per step (≈ 1.1 µs by the slots' descriptors, as before).
     """
-    st = _new_object(SimState)
-    s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = _STATE_SETTERS
-    s0(st, time)
-    s1(st, step)
-    s2(st, q)
-    s3(st, qd)
-    s4(st, q_measured)
-    s5(st, qd_measured)
-    s6(st, qdd_true)
-    s7(st, tau_applied)
-    s8(st, q_start)
-    s9(st, qd_start)
-    s10(st, tau_command)
-    s11(st, effort_measured)
+    st = _new_object(_StateBuilder)
+    st.time = time
+    st.step = step
+    st.q = q
+    st.qd = qd
+    st.q_measured = q_measured
+    st.qd_measured = qd_measured
+    st.qdd_true = qdd_true
+    st.tau_applied = tau_applied
+    st.q_start = q_start
+    st.qd_start = qd_start
+    st.tau_command = tau_command
+    st.effort_measured = effort_measured
+    st.__class__ = SimState
     return st
 
 

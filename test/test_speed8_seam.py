@@ -34,8 +34,13 @@ The plant component's per-step path (issue 12, round 2, seam8) against its refer
 against the public `joint_state` and `parse_joint_state`, and every fallback; `_clock_trusted`
 against `clock`; `PumaSimulator.step_valid` (dispatch inline) against `step` on every step
 path; `PlantComponent.update` (the due commands taken inline) against the method
-`_apply_due_commands` it inlines and against the latency rule itself.
+`_apply_due_commands` it inlines and against the latency rule itself; `_make_state` (a
+`_StateBuilder` that becomes a `SimState`) against the dataclass constructor.
 """
+
+import copy
+from dataclasses import astuple, fields, FrozenInstanceError, replace
+import pickle
 
 from inverse_dynamics_learner import ros_messages as rm
 import numpy as np
@@ -43,6 +48,7 @@ import pytest
 from sim_node.cli import load_run_config
 from sim_node.plant_component import COMMANDS, PlantComponent
 from sim_node.scenario import build_simulator
+from sim_node.simulator import _make_state, _StateBuilder, SimState
 
 NAMES = [f'joint_{i + 1}' for i in range(6)]
 CHECKED = rm._checked_names(tuple(NAMES), 'names')
@@ -214,3 +220,24 @@ def test_plant_update_inline_commands_equal_reference(latency_steps, gap):
             p.receive(COMMANDS, rm.float64_multiarray(taus[k]))
     assert plants[0].timeouts == plants[1].timeouts
     assert (plants[0].timeouts > 0) == gap
+
+
+def test_make_state_is_the_dataclass_object():
+    vals = [0.25, 7] + [RNG.normal(size=6) for _ in range(10)]
+    st = _make_state(*vals)
+    ref = SimState(*vals)
+    assert type(st) is SimState and not isinstance(st, _StateBuilder)
+    for f in fields(SimState):
+        assert getattr(st, f.name) is getattr(ref, f.name)
+    assert st == ref and repr(st) == repr(ref)
+    with pytest.raises(FrozenInstanceError):
+        st.time = 1.0
+    with pytest.raises(FrozenInstanceError):
+        del st.q
+    for obj in (st, ref):  # (a new attribute: whatever the dataclass raises, on both)
+        with pytest.raises((AttributeError, TypeError)):
+            obj.other = 1
+    moved = replace(st, step=8)
+    assert type(moved) is SimState and moved.step == 8 and moved.q is st.q
+    assert copy.copy(st) == st and pickle.loads(pickle.dumps(st)).step == 7
+    assert astuple(st)[:2] == (0.25, 7)
