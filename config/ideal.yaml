@@ -94,6 +94,7 @@ learner:
       window: 50  # [samples] recent samples added to the BVs in the hyperparameter objective
       replay_size: 3000  # [samples] recent samples kept to rebuild a model after a hyperparameter swap (0 = rebuild at once from the basis vectors and the window)
       rebuild_updates_per_tick: 20  # [updates] SOGP updates per tick spent on a pending rebuild (the old model serves until it is done)
+      split_evaluations: false  # spread each of the hyperparameter optimiser's NLML evaluations over 4 ticks and a run's snapshot over 1 (same optimiser path, more ticks): bounds a tick for learning at ~1 kHz
       swap_threshold: 0.1  # [log units] install new hyperparameters only if one differs from the model's by more than this in log space
       friction_features: 0.1  # [rad/s] velocity scale v of the GP inputs tanh(qd/v) added for Coulomb friction (0 = off)
       min_noise_ratio: 0.01  # noise floor of the hyperparameter optimiser relative to the kernel amplitude (σ_n² >= ratio·θ1; 0 = none)

@@ -43,7 +43,14 @@ from sim_node.puma560 import build_model, default_puma560, RigidBodyDynamics
 from sim_node.run_job import run_closed_loop
 from sim_node.scenario import build_closed_loop, SCHEMAS
 from sim_node.trajectories import heldout_joint_trajectory
-from sim_node.worlds import override_strings, world_config, world_name, world_overrides, WORLDS
+from sim_node.worlds import (
+    override_strings,
+    world_config,
+    world_name,
+    world_overrides,
+    WORLDS,
+    write_world_file,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 SHORT = ['controller.asterisk.n_rays=2', 'invdyn.plots=false', 'invdyn.progress=false',
@@ -69,8 +76,13 @@ def test_worlds_are_realistic_defaults_and_ideal_overrides():
         world_overrides('perfect')
 
 
-def test_ideal_params_file_equals_the_world_overrides():
+def test_ideal_params_file_equals_the_world_overrides(tmp_path: Path):
     assert load_config(REPO / 'config' / 'ideal.yaml', SCHEMAS) == world_config('ideal'), \
+        'regenerate with: python -m sim_node.worlds ideal config/ideal.yaml'
+    # the file lists every parameter, as generated (a missing line loads as its default, so
+    # the comparison above cannot see it)
+    expected = write_world_file('ideal', str(tmp_path / 'ideal.yaml'))
+    assert (REPO / 'config' / 'ideal.yaml').read_text(encoding='utf-8') == expected, \
         'regenerate with: python -m sim_node.worlds ideal config/ideal.yaml'
 
 
