@@ -1398,22 +1398,11 @@ def _cdr_points_from_blocks(pos: int, points: list[Any] | None,
     out = template.copy()
     values = out.view(np.float64)
     f64 = _F64
-    if bp is not None:
-        if bp.dtype is not f64:
-            raise _NotFastError
-        values[ip] = bp
-    if bv is not None:
-        if bv.dtype is not f64:
-            raise _NotFastError
-        values[iv] = bv
-    if ba is not None:
-        if ba.dtype is not f64:
-            raise _NotFastError
-        values[ia] = ba
-    if be is not None:
-        if be.dtype is not f64:
-            raise _NotFastError
-        values[ie] = be
+    for block, index in ((bp, ip), (bv, iv), (ba, ia), (be, ie)):
+        if block is not None:
+            if block.dtype is not f64:
+                raise _NotFastError
+            values[index] = block
     if points is None:
         pairs = _duration_pairs(times)  # type: ignore[arg-type]
     else:

@@ -53,6 +53,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 import math
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -818,6 +819,32 @@ class PumaSimulator:
                                        tau_applied, q_start, qd_start, tau_command, effort)
         return st
 
+    def _fused_actuation_inputs(self, q_start: np.ndarray, use_noise: bool, use_ripple: bool,
+                                arg: np.ndarray, rsin: np.ndarray, rgain: np.ndarray,
+                                sin: Any) -> int:
+        """
+        Prepare a fused step's actuator noise row and ripple sine; return the noise row index.
+
+        Draws the next block of actuator noise when the current one is used up (the row index
+        into ``_act_block``, advanced), and writes sin(gain·q_start + phase) (n,) into
+        ``rsin`` with numpy's sin, as the numpy path (the argument is reused when the last
+        step left it ready).  Shared by `_step_fused` and `_step_fused_aba`.
+        """
+        i = self._block_i
+        if use_noise:
+            if i >= self._act_block.shape[0]:
+                self._act_block = self._act_rng.standard_normal((self._block, self.n))
+                self._act_block *= self.torque_noise
+                i = 0
+            self._block_i = i + 1
+        if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
+            if not self._ripple_ready:
+                np.multiply(rgain, q_start, out=arg)
+                arg += self._ripple_phase
+            sin(arg, rsin)
+            self._ripple_ready = False
+        return i
+
     def _step_fused(self, cmd: np.ndarray) -> SimState:
         """
         `_step_compiled` without random sensor / effort noise, in fewer calls (``cmd`` checked).
@@ -842,19 +869,7 @@ class PumaSimulator:
             qm, qdm = empty(n), empty(n)
         else:
             qm = qdm = zero  # (not written: sensing off)
-        i = self._block_i
-        if use_noise:
-            if i >= self._act_block.shape[0]:
-                self._act_block = self._act_rng.standard_normal((self._block, n))
-                self._act_block *= self.torque_noise
-                i = 0
-            self._block_i = i + 1
-        if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
-            if not self._ripple_ready:
-                np.multiply(rgain, q_start, out=arg)
-                arg += self._ripple_phase
-            sin(arg, rsin)
-            self._ripple_ready = False
+        i = self._fused_actuation_inputs(q_start, use_noise, use_ripple, arg, rsin, rgain, sin)
         stuck = self._stuck
         if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
             cmd = cmd.copy()
@@ -931,19 +946,7 @@ class PumaSimulator:
             qm, qdm = empty(n), empty(n)
         else:
             qm = qdm = zero  # (not written: sensing off)
-        i = self._block_i
-        if use_noise:
-            if i >= self._act_block.shape[0]:
-                self._act_block = self._act_rng.standard_normal((self._block, n))
-                self._act_block *= self.torque_noise
-                i = 0
-            self._block_i = i + 1
-        if use_ripple:  # numpy's sin, as the numpy path (not the C library's)
-            if not self._ripple_ready:
-                np.multiply(rgain, q_start, out=arg)
-                arg += self._ripple_phase
-            sin(arg, rsin)
-            self._ripple_ready = False
+        i = self._fused_actuation_inputs(q_start, use_noise, use_ripple, arg, rsin, rgain, sin)
         if not cmd.flags.c_contiguous:  # (the entry points take C-contiguous arrays only)
             cmd = cmd.copy()
         # diag M(q) still cached from an earlier step: the value an event would fetch

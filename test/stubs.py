@@ -27,7 +27,7 @@
 # POSSIBILITY OF SUCH DAMAGE.
 
 
-"""Shared test doubles: a learner that records its samples; the general trajectory parser."""
+"""Shared test doubles and checks: a recording learner, the general trajectory parser, etc."""
 
 from inverse_dynamics_learner import ros_messages as rm
 import numpy as np
@@ -84,3 +84,25 @@ def step_feedforward_model(ctrl, want, now, k):
     assert set(ctrl._ff) == set(want), k
     assert ctrl._ff_oldest is None if not want else ctrl._ff_oldest <= min(want), k
     return want
+
+
+#: the array fields of a SimState (sim_node.simulator)
+STATE_FIELDS = ('q', 'qd', 'q_measured', 'qd_measured', 'qdd_true', 'tau_applied', 'q_start',
+                'qd_start', 'tau_command', 'effort_measured')
+
+
+def assert_same_state(a, b, k):
+    """Assert two SimStates equal bit for bit (values, dtypes, shapes, flags, aliasing)."""
+    assert a.time == b.time and a.step == b.step
+    for name in STATE_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and x.shape == y.shape, (k, name)
+        assert x.tobytes() == y.tobytes(), (k, name)
+        assert x.flags.writeable == y.flags.writeable, (k, name)
+    assert (a.tau_applied is a.tau_command) == (b.tau_applied is b.tau_command)
+    assert (a.q_measured is a.q) == (b.q_measured is b.q)
+
+
+def rosbags_cdr(msg):
+    """Return rosbags' little-endian CDR bytes of a rosbags message (the reference serialiser)."""
+    return bytes(rm.TYPESTORE.serialize_cdr(msg, msg.__msgtype__, little_endian=True))

@@ -45,11 +45,10 @@ from sim_node.friction import StickSlipFriction
 from sim_node.plant_component import PlantComponent
 from sim_node.puma560 import build_model, default_puma560, RigidBodyDynamics
 from sim_node.simulator import PumaSimulator, SimulationDivergedError
+from stubs import assert_same_state
 
 PARAMS = default_puma560()
 MODEL = build_model(PARAMS)
-FIELDS = ('q', 'qd', 'q_measured', 'qd_measured', 'qdd_true', 'tau_applied', 'q_start',
-          'qd_start', 'tau_command', 'effort_measured')
 Q0 = np.array([0.0, 0.8, -3.0, 0.1, 0.7, 0.0])
 QD0 = np.array([0.3, -0.2, 0.3, 0.5, -0.5, 0.4])
 
@@ -79,17 +78,6 @@ def _pair(**kw):
     return sims
 
 
-def _same(a, b, k):
-    assert a.time == b.time and a.step == b.step
-    for name in FIELDS:
-        x, y = getattr(a, name), getattr(b, name)
-        assert x.dtype == y.dtype and x.shape == y.shape, (k, name)
-        assert x.tobytes() == y.tobytes(), (k, name)
-        assert x.flags.writeable == y.flags.writeable, (k, name)
-    assert (a.tau_applied is a.tau_command) == (b.tau_applied is b.tau_command)
-    assert (a.q_measured is a.q) == (b.q_measured is b.q)
-
-
 def _torques(sim, rbd, k):
     breakaway = StickSlipFriction.from_parameters(PARAMS).static_pos
     tau = rbd.gravity(sim.state.q)
@@ -113,9 +101,9 @@ def test_fused_step_is_bit_for_bit_the_numpy_path(config):
     fused._step_fused = lambda cmd: calls.append(1) or real(cmd)
     for k in range(1500):
         tau = _torques(fused, rbd, k)
-        _same(fused.step(tau), ref.step(tau), k)
+        assert_same_state(fused.step(tau), ref.step(tau), k)
         if k == 700:  # a reset between steps: the ripple argument must follow the new state
-            _same(fused.reset(Q0 + 0.1, -QD0), ref.reset(Q0 + 0.1, -QD0), k)
+            assert_same_state(fused.reset(Q0 + 0.1, -QD0), ref.reset(Q0 + 0.1, -QD0), k)
     assert len(calls) == 1500
     assert np.array_equal(fused.stuck, ref.stuck)
     st = fused.state  # the block's rows: read-only, each the state's own, one fresh per step
@@ -133,7 +121,7 @@ def test_noisy_configurations_keep_the_unfused_compiled_step():
         fused, ref = _pair(**kw)
         assert not fused._fusable
         for k in range(50):
-            _same(fused.step(np.full(6, 0.5)), ref.step(np.full(6, 0.5)), k)
+            assert_same_state(fused.step(np.full(6, 0.5)), ref.step(np.full(6, 0.5)), k)
 
 
 @pytest.mark.skipif(not plant_kernels.AVAILABLE, reason='numba not importable')
@@ -152,7 +140,7 @@ def test_fused_step_near_and_beyond_the_bounds_is_the_numpy_path():
                 ref.step_valid(push)
             assert str(err) == str(ref_err.value)
             break
-        _same(a, ref.step_valid(push), k)
+        assert_same_state(a, ref.step_valid(push), k)
     else:
         pytest.fail('never diverged')
     assert exact == [1]  # (the blow-up itself: the kernel's test cannot accept it)
@@ -168,7 +156,7 @@ def test_fused_step_near_and_beyond_the_bounds_is_the_numpy_path():
     for k in range(60):
         # every third step the kernel's test passes, the others the exact check runs
         fused._scalars[plant_kernels.S_BOUND_QD2] = 0.0 if k % 3 else bound
-        _same(fused.step(push * 0.1), ref.step(push * 0.1), k)
+        assert_same_state(fused.step(push * 0.1), ref.step(push * 0.1), k)
         assert fused._ripple_ready == (k % 3 == 0)
     assert len(exact) == 40
 

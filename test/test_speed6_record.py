@@ -59,12 +59,9 @@ from inverse_dynamics_learner.recording import (
 from mcap.reader import make_reader
 import numpy as np
 import pytest
+from stubs import rosbags_cdr
 
 NAMES = [f'joint_{i}' for i in range(1, 7)]
-
-
-def _rosbags(msg):
-    return bytes(rm.TYPESTORE.serialize_cdr(msg, msg.__msgtype__, little_endian=True))
 
 
 def _both(msg):
@@ -108,22 +105,22 @@ def test_joint_state_cdr_equals_rosbags_through_layout_hits_and_misses():
     for stamp in (0, 2**31 * 10**9 - 1, 999_999_999, 10**9):
         cases.append(_js(rng, stamp_ns=stamp))
     for msg in cases + cases[::-1]:  # every order of hits and misses
-        assert _both(msg) == _rosbags(msg)
+        assert _both(msg) == rosbags_cdr(msg)
 
 
 def test_joint_state_layout_is_not_changed_by_edits_of_a_serialised_message():
     rng = np.random.default_rng(1)
     msg = _js(rng)
     first = _both(msg)
-    assert first == _rosbags(msg)
+    assert first == rosbags_cdr(msg)
     msg.name[2] = 'renamed'  # the layout keeps its own copy of the names
-    assert _both(msg) == _rosbags(msg) != first
+    assert _both(msg) == rosbags_cdr(msg) != first
     msg.name = tuple(msg.name)  # a tuple of names: the general layout, same bytes
-    assert _both(msg) == _rosbags(msg)
+    assert _both(msg) == rosbags_cdr(msg)
     msg.header.frame_id = 'f'
-    assert _both(msg) == _rosbags(msg)
+    assert _both(msg) == rosbags_cdr(msg)
     other = _js(rng)
-    assert _both(other) == _rosbags(other)
+    assert _both(other) == rosbags_cdr(other)
 
 
 def test_joint_state_strided_arrays_serialise_like_their_contiguous_copies():
@@ -134,7 +131,7 @@ def test_joint_state_strided_arrays_serialise_like_their_contiguous_copies():
     want = _js(rng)
     want.header, want.velocity, want.effort = msg.header, msg.velocity, msg.effort
     want.position = np.ascontiguousarray(base[::2])
-    assert _both(msg) == _rosbags(want)
+    assert _both(msg) == rosbags_cdr(want)
 
 
 @pytest.mark.parametrize('edit', [
@@ -155,19 +152,19 @@ def test_joint_state_strided_arrays_serialise_like_their_contiguous_copies():
 def test_joint_state_odd_values_give_rosbags_bytes_or_its_error(edit):
     rng = np.random.default_rng(3)
     warm = _js(rng)
-    assert _both(warm) == _rosbags(warm)  # a cached layout exists
+    assert _both(warm) == rosbags_cdr(warm)  # a cached layout exists
     msg = _js(rng)
     edit(msg)
-    want = _outcome(_rosbags, msg)
+    want = _outcome(rosbags_cdr, msg)
     assert _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_STATE), msg) == want
     assert _outcome(rm.cdr_serializer(rm.JOINT_STATE), msg) == want
-    assert _both(warm) == _rosbags(warm)  # and the cache still serves the common case
+    assert _both(warm) == rosbags_cdr(warm)  # and the cache still serves the common case
 
 
 @pytest.mark.parametrize('stamp', [0, 1, 999_999_999, 10**9, 123_456_789_012, 2**31 * 10**9 - 1])
 def test_clock_cdr_equals_rosbags(stamp):
     msg = rm.clock(stamp)
-    assert _both(msg) == _rosbags(msg)
+    assert _both(msg) == rosbags_cdr(msg)
 
 
 @pytest.mark.parametrize('sec, nanosec', [(2**31, 0), (-2**31 - 1, 0), (0, 2**32), (0, -1),
@@ -175,12 +172,12 @@ def test_clock_cdr_equals_rosbags(stamp):
 def test_clock_out_of_range_gives_rosbags_error(sec, nanosec):
     msg = rm.clock(0)
     msg.clock.sec, msg.clock.nanosec = sec, nanosec
-    want = _outcome(_rosbags, msg)
+    want = _outcome(rosbags_cdr, msg)
     assert want[0] == 'error'
     assert _outcome(lambda m: rm.serialize_cdr(m, rm.CLOCK), msg) == want
     assert _outcome(rm.cdr_serializer(rm.CLOCK), msg) == want
     msg.clock.sec, msg.clock.nanosec = -2**31, 0  # the int32 minimum is a valid stamp
-    assert _both(msg) == _rosbags(msg)
+    assert _both(msg) == rosbags_cdr(msg)
 
 
 @pytest.mark.parametrize('n', [0, 1, 6, 7])
@@ -188,7 +185,7 @@ def test_clock_out_of_range_gives_rosbags_error(sec, nanosec):
 def test_float64_multiarray_cdr_equals_rosbags(n, offset):
     msg = rm.float64_multiarray(np.random.default_rng(n).standard_normal(n))
     msg.layout.data_offset = offset
-    assert _both(msg) == _rosbags(msg)
+    assert _both(msg) == rosbags_cdr(msg)
 
 
 @pytest.mark.parametrize('edit', [
@@ -203,18 +200,18 @@ def test_float64_multiarray_cdr_equals_rosbags(n, offset):
 def test_float64_multiarray_odd_values_follow_rosbags(edit):
     msg = rm.float64_multiarray(np.arange(6.0))
     edit(msg)
-    want = _outcome(_rosbags, msg)
+    want = _outcome(rosbags_cdr, msg)
     if type(msg.data) is np.ndarray and want[0] == 'error' and not msg.data.flags.c_contiguous:
         # rosbags refuses strided views; the values of the view are what is written
         copy = rm.float64_multiarray(np.ascontiguousarray(msg.data))
-        want = ('ok', _rosbags(copy))
+        want = ('ok', rosbags_cdr(copy))
     assert _outcome(lambda m: rm.serialize_cdr(m, rm.FLOAT64_MULTIARRAY), msg) == want
     assert _outcome(rm.cdr_serializer(rm.FLOAT64_MULTIARRAY), msg) == want
 
 
 def test_bound_serialiser_of_other_types_and_unknown_type():
     diag = rm.diagnostic_array(5, 'learner', 'hw', {'a': 1.5, 'b': 'x'})
-    assert bytes(rm.cdr_serializer(rm.DIAGNOSTIC_ARRAY)(diag)) == _rosbags(diag)
+    assert bytes(rm.cdr_serializer(rm.DIAGNOSTIC_ARRAY)(diag)) == rosbags_cdr(diag)
     with pytest.raises(ValueError, match='typename must be a ROS 2 Jazzy message type'):
         rm.cdr_serializer('pkg/msg/Nope')
 
@@ -274,7 +271,7 @@ def test_recorder_common_write_path_gives_the_general_path_file(tmp_path: Path):
     with open(fast, 'rb') as fh:  # mcap's reader checks every chunk's CRC
         got = [(c.topic, m.log_time, m.data) for _s, c, m in make_reader(fh).iter_messages(
             log_time_order=False)]
-    assert got == [(topic, t, _rosbags(msg)) for topic, msg, t in msgs]
+    assert got == [(topic, t, rosbags_cdr(msg)) for topic, msg, t in msgs]
     decoded = list(read_messages(fast))  # rosbags decodes every message
     assert len(decoded) == len(msgs)
     assert [d.topic for d in decoded].count('/clock') == 2500

@@ -57,12 +57,11 @@ from sim_node.puma560 import build_model, default_puma560, perturbed_parameters,
 from sim_node.scenario import build_simulator, controller_a_priori_model, PUMA_SIM_SCHEMA
 from sim_node.simulator import PumaSimulator, SimulationDivergedError
 from sim_node.urdf import load_model
+from stubs import assert_same_state
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 PARAMS = default_puma560()
 MODEL = build_model(PARAMS)
-FIELDS = ('q', 'qd', 'q_measured', 'qd_measured', 'qdd_true', 'tau_applied', 'q_start',
-          'qd_start', 'tau_command', 'effort_measured')
 Q0 = np.array([0.0, 0.8, -3.0, 0.1, 0.7, 0.0])
 QD0 = np.array([0.3, -0.2, 0.3, 0.5, -0.5, 0.4])
 needs_numba = pytest.mark.skipif(not plant_kernels.AVAILABLE, reason='numba not importable')
@@ -224,19 +223,8 @@ def _pair(dynamics, **kw):
     return sims
 
 
-def _same(a, b, k):
-    assert a.time == b.time and a.step == b.step
-    for name in FIELDS:
-        x, y = getattr(a, name), getattr(b, name)
-        assert x.dtype == y.dtype and x.shape == y.shape, (k, name)
-        assert x.tobytes() == y.tobytes(), (k, name)
-        assert x.flags.writeable == y.flags.writeable, (k, name)
-    assert (a.tau_applied is a.tau_command) == (b.tau_applied is b.tau_command)
-    assert (a.q_measured is a.q) == (b.q_measured is b.q)
-
-
 def _same_sims(a, b, k):
-    _same(a.state, b.state, k)
+    assert_same_state(a.state, b.state, k)
     assert np.array_equal(a.stuck, b.stuck), k
     assert a._hold.tobytes() == b._hold.tobytes(), k
     assert a._m_diag == b._m_diag and a._m_diag_step == b._m_diag_step, k  # the diag M cache
@@ -276,7 +264,7 @@ def test_fused_step_is_bit_for_bit_the_numpy_path_for_both_dynamics(config, dyna
         events.append(fused._m_diag_step != before)
         _same_sims(fused, ref, k)
         if k == 700:  # a reset between steps: the ripple argument must follow the new state
-            _same(fused.reset(Q0 + 0.1, -QD0), ref.reset(Q0 + 0.1, -QD0), k)
+            assert_same_state(fused.reset(Q0 + 0.1, -QD0), ref.reset(Q0 + 0.1, -QD0), k)
     assert len(calls) == 1500
     assert 20 < sum(events) < 1500  # diag M evaluated in some steps (kernel), cached in others
     st = fused.state  # the block's rows: read-only, each the state's own, one fresh per step

@@ -54,12 +54,9 @@ from inverse_dynamics_learner.recording import (
 from mcap.reader import make_reader
 import numpy as np
 import pytest
+from stubs import rosbags_cdr
 
 NAMES = [f'joint_{i}' for i in range(1, 7)]
-
-
-def _rosbags(msg):
-    return bytes(rm.TYPESTORE.serialize_cdr(msg, msg.__msgtype__, little_endian=True))
 
 
 def _stream(k_steps=2500, seed=7):
@@ -136,7 +133,7 @@ def test_write_many_gives_the_per_message_file(tmp_path: Path, batch):
     with open(many, 'rb') as fh:  # mcap's reader checks every chunk's CRC
         got = [(c.topic, m.log_time, m.data) for _s, c, m in make_reader(fh).iter_messages(
             log_time_order=False)]
-    assert got == [(topic, t, _rosbags(msg)) for topic, msg, t in items]
+    assert got == [(topic, t, rosbags_cdr(msg)) for topic, msg, t in items]
     decoded = list(read_messages(many))  # rosbags decodes every message
     assert [(d.topic, d.log_time_ns) for d in decoded] == [(x, t) for x, _m, t in items]
 
@@ -356,7 +353,7 @@ def test_trajectory_cdr_equals_rosbags_for_shapes_and_phases(frame_id, prefix):
             msg = _traj(rng, k, counts, frame_id, names)
             lazy = bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY))  # points never made
             assert lazy == bytes(rm.cdr_serializer(rm.JOINT_TRAJECTORY)(msg))
-            assert lazy == _rosbags(msg)  # (rosbags reads the points: made now)
+            assert lazy == rosbags_cdr(msg)  # (rosbags reads the points: made now)
             assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == lazy  # made points
 
 
@@ -365,13 +362,13 @@ def test_trajectory_cdr_follows_edits_of_made_points_and_blocks():
     msg = _traj(rng, 20, (6, 6, 6, None))
     msg.points[3].time_from_start.sec = 7  # (the durations are read from the points)
     msg.points[4].positions[2] = 42.0  # a row view of the block: the block shows it
-    assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == _rosbags(msg)
+    assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == rosbags_cdr(msg)
     msg.points[5].velocities = np.arange(6.0)  # replaced: the general writer
-    assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == _rosbags(msg)
+    assert bytes(rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)) == rosbags_cdr(msg)
     big = _traj(rng, 3, (6, None, None, None))
     big.points[1].time_from_start.sec = 2**31  # out of int32: rosbags' error
     with pytest.raises(Exception) as want:
-        _rosbags(big)
+        rosbags_cdr(big)
     with pytest.raises(want.type):
         rm.serialize_cdr(big, rm.JOINT_TRAJECTORY)
 
@@ -393,7 +390,7 @@ def test_trajectory_odd_blocks_follow_the_points_they_make(edit):
             rm.serialize_cdr(msg, rm.JOINT_TRAJECTORY)
         return
     lazy_outcome = _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_TRAJECTORY), msg)
-    want = _outcome(_rosbags, msg)  # of the points made from the odd block
+    want = _outcome(rosbags_cdr, msg)  # of the points made from the odd block
     assert lazy_outcome == want
     assert _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_TRAJECTORY), msg) == want
 
@@ -403,7 +400,7 @@ def test_trajectory_times_beyond_int32_seconds_follow_rosbags():
     msg = _traj(rng, 3, (6, None, None, None))
     msg._idl_point_blocks[0] = np.array([0, 1, 2**31 * 10**9], dtype=np.int64)
     assert _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_TRAJECTORY), msg) == \
-        _outcome(_rosbags, msg)
+        _outcome(rosbags_cdr, msg)
 
 
 def _via_writers(msg):
@@ -451,7 +448,7 @@ def test_cdr_writers_give_what_the_bound_serialiser_gives():
 def test_joint_state_arrays_of_any_layout_give_their_values(field, make):
     rng = np.random.default_rng(21)
     warm = rm.joint_state(1, NAMES, *rng.standard_normal((3, 6)))
-    assert bytes(rm.serialize_cdr(warm, rm.JOINT_STATE)) == _rosbags(warm)  # layout cached
+    assert bytes(rm.serialize_cdr(warm, rm.JOINT_STATE)) == rosbags_cdr(warm)  # layout cached
     msg = rm.joint_state(2, NAMES, *rng.standard_normal((3, 6)))
     setattr(msg, field, make(getattr(msg, field)))
     arr = getattr(msg, field)
@@ -459,9 +456,9 @@ def test_joint_state_arrays_of_any_layout_give_their_values(field, make):
         copy = rm.joint_state(2, NAMES, np.zeros(6))
         for name in ('position', 'velocity', 'effort'):
             setattr(copy, name, np.ascontiguousarray(getattr(msg, name)))
-        want = ('ok', _rosbags(copy))
+        want = ('ok', rosbags_cdr(copy))
     else:
-        want = _outcome(_rosbags, msg)
+        want = _outcome(rosbags_cdr, msg)
     assert _outcome(lambda m: rm.serialize_cdr(m, rm.JOINT_STATE), msg) == want
     assert _outcome(rm.cdr_serializer(rm.JOINT_STATE), msg) == want
-    assert bytes(rm.serialize_cdr(warm, rm.JOINT_STATE)) == _rosbags(warm)
+    assert bytes(rm.serialize_cdr(warm, rm.JOINT_STATE)) == rosbags_cdr(warm)
