@@ -845,6 +845,29 @@ class PumaSimulator:
             self._ripple_ready = False
         return i
 
+    def _fused_end(self, near_bound: bool, q: np.ndarray, qd: np.ndarray, out: np.ndarray,
+                   sensing: bool, qm: np.ndarray, qdm: np.ndarray, use_ripple: bool) -> float:
+        """
+        End a fused step: advance the step count; return the new time, s.
+
+        ``near_bound`` (the kernel's bounds test failed or was too close to call): the exact
+        check of `_end_step` (raises on divergence), then rows 2, 3 of ``out`` (q, q̇) and
+        the sensing into ``qm``, ``qdm`` that the kernel left undone.  Shared by
+        `_step_fused` and `_step_fused_aba`.
+        """
+        if near_bound:
+            t = self._end_step(q, qd, out[1])
+            out[2] = q
+            out[3] = qd
+            if sensing:
+                self._k_sense(out[2], out[3], self._quantise, self._inv_resolution,
+                              self.encoder_resolution, self._drive_velocity, self._q_counted,
+                              self._v_filtered, self._keep, self._vel_gain, qm, qdm)
+            return t
+        self._step += 1
+        self._ripple_ready = use_ripple
+        return self._step * self.dt
+
     def _step_fused(self, cmd: np.ndarray) -> SimState:
         """
         `_step_compiled` without random sensor / effort noise, in fewer calls (``cmd`` checked).
@@ -887,18 +910,7 @@ class PumaSimulator:
         if rc == -1:
             self._mass_diagonal(q)  # fills diag M (cached over 10 steps)
             rc = p_finish(qdd, stuck, True, out, qm, qdm, w, c, f, sc)
-        if rc == -2:  # near or beyond a bound: the exact check, then the rest of the step
-            t = self._end_step(q, qd, out[1])
-            out[2] = q
-            out[3] = qd
-            if sensing:
-                self._k_sense(out[2], out[3], self._quantise, self._inv_resolution,
-                              self.encoder_resolution, self._drive_velocity, self._q_counted,
-                              self._v_filtered, self._keep, self._vel_gain, qm, qdm)
-        else:
-            self._step += 1
-            t = self._step * self.dt
-            self._ripple_ready = use_ripple
+        t = self._fused_end(rc == -2, q, qd, out, sensing, qm, qdm, use_ripple)
         out.setflags(write=False)
         qdd_true.setflags(write=False)
         tau_command, tau_applied, q_new, qd_new = out  # read-only row views
@@ -956,18 +968,7 @@ class PumaSimulator:
         if rc & 1:  # diag M(q) evaluated in this step (at its start's step count)
             self._m_diag = w[plant_kernels.W_MDIAG].tolist()
             self._m_diag_step = self._step
-        if rc & 2:  # near or beyond a bound: the exact check, then the rest of the step
-            t = self._end_step(q, qd, out[1])
-            out[2] = q
-            out[3] = qd
-            if sensing:
-                self._k_sense(out[2], out[3], self._quantise, self._inv_resolution,
-                              self.encoder_resolution, self._drive_velocity, self._q_counted,
-                              self._v_filtered, self._keep, self._vel_gain, qm, qdm)
-        else:
-            self._step += 1
-            t = self._step * self.dt
-            self._ripple_ready = use_ripple
+        t = self._fused_end(bool(rc & 2), q, qd, out, sensing, qm, qdm, use_ripple)
         out.setflags(write=False)
         tau_command, tau_applied, q_new, qd_new, qdd_true = out  # read-only row views
         if not (use_noise or use_ripple):

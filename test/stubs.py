@@ -106,3 +106,18 @@ def assert_same_state(a, b, k):
 def rosbags_cdr(msg):
     """Return rosbags' little-endian CDR bytes of a rosbags message (the reference serialiser)."""
     return bytes(rm.TYPESTORE.serialize_cdr(msg, msg.__msgtype__, little_endian=True))
+
+
+#: PumaSimulator keyword sets that take the fused plant step down each of its branches
+PLANT_PATH_CONFIGS = [
+    # the realistic world (encoders, drive velocity, actuator noise, ripple, commanded effort)
+    {'encoder_counts': 1000.0, 'velocity_source': 'drive', 'velocity_cutoff_hz': 200.0,
+     'torque_noise': 0.3, 'torque_ripple': 0.4, 'ripple_cycles': 2.0,
+     'effort_source': 'commanded'},
+    # no sensing, ripple only, applied effort, three substeps
+    {'torque_ripple': 0.5, 'ripple_cycles': 1.0, 'effort_source': 'applied', 'substeps': 3},
+    # one substep (the first substep is the last), noise only, encoders with true velocity
+    {'substeps': 1, 'torque_noise': 0.2, 'encoder_counts': 4000.0, 'velocity_source': 'true'},
+    # neither noise nor ripple (τ_applied is τ_command), measured effort without noise
+    {'effort_source': 'measured', 'velocity_source': 'drive'},
+]

@@ -45,25 +45,13 @@ from sim_node.friction import StickSlipFriction
 from sim_node.plant_component import PlantComponent
 from sim_node.puma560 import build_model, default_puma560, RigidBodyDynamics
 from sim_node.simulator import PumaSimulator, SimulationDivergedError
-from stubs import assert_same_state
+from stubs import assert_same_state, PLANT_PATH_CONFIGS
 
 PARAMS = default_puma560()
 MODEL = build_model(PARAMS)
 Q0 = np.array([0.0, 0.8, -3.0, 0.1, 0.7, 0.0])
 QD0 = np.array([0.3, -0.2, 0.3, 0.5, -0.5, 0.4])
 
-_CONFIGS = [
-    # the realistic world (encoders, drive velocity, actuator noise, ripple, commanded effort)
-    {'encoder_counts': 1000.0, 'velocity_source': 'drive', 'velocity_cutoff_hz': 200.0,
-     'torque_noise': 0.3, 'torque_ripple': 0.4, 'ripple_cycles': 2.0,
-     'effort_source': 'commanded'},
-    # no sensing, ripple only, applied effort, three substeps
-    {'torque_ripple': 0.5, 'ripple_cycles': 1.0, 'effort_source': 'applied', 'substeps': 3},
-    # one substep (the first substep is the last), noise only, encoders with true velocity
-    {'substeps': 1, 'torque_noise': 0.2, 'encoder_counts': 4000.0, 'velocity_source': 'true'},
-    # neither noise nor ripple (τ_applied is τ_command), measured effort without noise
-    {'effort_source': 'measured', 'velocity_source': 'drive'},
-]
 
 
 def _pair(**kw):
@@ -91,7 +79,7 @@ def _torques(sim, rbd, k):
 
 
 @pytest.mark.skipif(not plant_kernels.AVAILABLE, reason='numba not importable')
-@pytest.mark.parametrize('config', _CONFIGS)
+@pytest.mark.parametrize('config', PLANT_PATH_CONFIGS)
 def test_fused_step_is_bit_for_bit_the_numpy_path(config):
     fused, ref = _pair(**dict(config))
     assert fused._fusable and fused._compiled and not ref._compiled

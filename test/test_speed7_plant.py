@@ -57,7 +57,7 @@ from sim_node.puma560 import build_model, default_puma560, perturbed_parameters,
 from sim_node.scenario import build_simulator, controller_a_priori_model, PUMA_SIM_SCHEMA
 from sim_node.simulator import PumaSimulator, SimulationDivergedError
 from sim_node.urdf import load_model
-from stubs import assert_same_state
+from stubs import assert_same_state, PLANT_PATH_CONFIGS
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 PARAMS = default_puma560()
@@ -195,18 +195,6 @@ def test_dynamics_parameter_is_in_the_schema_and_builds_the_simulator():
         load_run_config(None, ['puma_sim.dynamics=numba'])
 
 
-_CONFIGS = [
-    # the realistic world (encoders, drive velocity, actuator noise, ripple, commanded effort)
-    {'encoder_counts': 1000.0, 'velocity_source': 'drive', 'velocity_cutoff_hz': 200.0,
-     'torque_noise': 0.3, 'torque_ripple': 0.4, 'ripple_cycles': 2.0,
-     'effort_source': 'commanded'},
-    # no sensing, ripple only, applied effort, three substeps
-    {'torque_ripple': 0.5, 'ripple_cycles': 1.0, 'effort_source': 'applied', 'substeps': 3},
-    # one substep (the first substep is the last), noise only, encoders with true velocity
-    {'substeps': 1, 'torque_noise': 0.2, 'encoder_counts': 4000.0, 'velocity_source': 'true'},
-    # neither noise nor ripple (τ_applied is τ_command), measured effort without noise
-    {'effort_source': 'measured', 'velocity_source': 'drive'},
-]
 DYNAMICS = ('pinocchio', 'compiled')
 
 
@@ -244,7 +232,7 @@ def _torques(sim, rbd, k):
 
 @needs_numba
 @pytest.mark.parametrize('dynamics', DYNAMICS)
-@pytest.mark.parametrize('config', _CONFIGS)
+@pytest.mark.parametrize('config', PLANT_PATH_CONFIGS)
 def test_fused_step_is_bit_for_bit_the_numpy_path_for_both_dynamics(config, dynamics):
     fused, ref = _pair(dynamics, **dict(config))
     assert fused._fusable and fused._compiled and not ref._compiled
