@@ -64,6 +64,7 @@ from inverse_dynamics_learner.acceleration import AccelerationEstimator, SampleE
 import numpy as np
 
 LOGGER = logging.getLogger(__name__)
+_add_reduce = np.add.reduce  # (ndarray.sum without its Python wrapper)
 
 JOINT_STATES = '/joint_states'
 REFERENCE = '/reference'
@@ -283,7 +284,9 @@ class LearnerComponent:
     def on_reference(self, msg: Any) -> bool:
         """Store one /reference message to answer at the next tick; False if rejected."""
         try:
-            ref = rm.parse_joint_trajectory(
+            # (the controller's sealed /reference: its own immutable blocks, unchecked; any
+            # other message: `parse_joint_trajectory`'s checked copies)
+            ref = rm._parse_joint_trajectory_sealed(
                 msg, self.joint_names, require=('positions', 'velocities', 'accelerations'))
         except rm.MessageError as err:
             self._reject(REFERENCE, err.reason, str(err))
@@ -316,6 +319,32 @@ class LearnerComponent:
         self.samples_learned = 0
 
     # ------------------------------------------------------------------ update
+    def _feedforward_message(self, ref: rm.ParsedTrajectory, tau: Any) -> Any:
+        """
+        /feedforward: the reference's stamp, times, q, q̇, q̈ (K, n) and ``tau`` (K, n) N·m.
+
+        When the reference came from the sealed parse (its times and blocks immutable) and
+        ``tau`` is a finite (one sum) float64 (K, n) array, the sealed builder: the reference's
+        immutable arrays shared, ``tau`` an immutable copy; otherwise `joint_trajectory`
+        (its checks and errors, e.g. for a prediction that is not finite).
+        """
+        times, p, v, a = ref.times_from_start_ns, ref.positions, ref.velocities, \
+            ref.accelerations
+        if (type(tau) is np.ndarray and tau.dtype == np.float64 and tau.shape == p.shape
+                and not (times.flags.writeable or p.flags.writeable or v.flags.writeable
+                         or a.flags.writeable)
+                and type(times.base) is np.ndarray and type(times.base.base) is bytes
+                and type(p.base) is np.ndarray and type(p.base.base) is bytes
+                and type(v.base) is np.ndarray and type(v.base.base) is bytes
+                and type(a.base) is np.ndarray and type(a.base.base) is bytes
+                and type(ref.stamp_ns) is int and 0 <= ref.stamp_ns <= rm._MAX_STAMP_NS
+                and isfinite(_add_reduce(tau, None))):
+            names = list(rm._checked_names(tuple(self.joint_names), 'names'))
+            return rm._joint_trajectory_sealed(ref.stamp_ns, names, times,
+                                               (p, v, a, rm._sealed_copy(tau)))
+        return rm.joint_trajectory(ref.stamp_ns, self.joint_names, times, p, v, a,
+                                   efforts=tau)
+
     def update(self, now_ns: int) -> list[tuple[str, Any]]:
         """Run one learner tick at time ``now_ns``; returns the (topic, message) pairs to send."""
         started = time.perf_counter()
@@ -336,9 +365,7 @@ class LearnerComponent:
         if ref is not None:
             tau, std = self.learner.predict(ref.positions, ref.velocities, ref.accelerations)
             self._last_std_rows = np.array(std)  # (a copy: the learner may reuse its array)
-            out.append((FEEDFORWARD, rm.joint_trajectory(
-                ref.stamp_ns, self.joint_names, ref.times_from_start_ns, ref.positions,
-                ref.velocities, ref.accelerations, efforts=tau)))
+            out.append((FEEDFORWARD, self._feedforward_message(ref, tau)))
             self.feedforward_published += 1
             self._pending_reference = None
         elapsed = time.perf_counter() - started

@@ -579,6 +579,75 @@ def _joint_trajectory_trusted(stamp_ns: int, names: list[str], times: np.ndarray
     return msg
 
 
+
+# Trajectories "sealed" between in-process components (the controller's /reference, the
+# learner's /feedforward): the trusted message of immutable arrays (read-only views of bytes
+# objects, see `_joint_state_sealed`), remembered among the last few sealed.  While a message
+# is one of those, its points never made and its builder's list, times, blocks, names and a
+# well-formed stamp unchanged, `_parse_joint_trajectory_sealed` returns its own (immutable)
+# arrays, without the checks and copies of `parse_joint_trajectory`; anything else is parsed
+# by `parse_joint_trajectory` (its checks, copies and errors).
+_SEALED_TRAJ: dict[int, tuple[Any, ...]] = {}  # id(msg) -> (msg, lazy list, times, blocks, names)
+
+
+def _sealed_copy(arr: np.ndarray) -> np.ndarray:
+    """Return an immutable copy of ``arr`` (same dtype, shape, values; C order; bytes-backed)."""
+    return _frombuffer(arr.tobytes(), arr.dtype).reshape(arr.shape)
+
+
+def _joint_trajectory_sealed(stamp_ns: int, names: list[str], times: np.ndarray,
+                             blocks: tuple[np.ndarray | None, ...]) -> Any:
+    """
+    `_joint_trajectory_trusted` of immutable arrays; remembered for the sealed parse.
+
+    The caller guarantees what `_joint_trajectory_trusted` needs (``stamp_ns`` an int in
+    [0, 2**31 s) ns, ``names`` a new list of n checked names, ``times`` int64 (K,) >= 0 and
+    strictly increasing, ``blocks`` finite float64 C-contiguous (K, n) or None), and in
+    addition that ``times`` and every block are immutable (`_sealed_copy`, or a block of an
+    earlier sealed message): they may then be shared between messages, since no one can
+    write them.  The message is the one `joint_trajectory` makes of the same values.
+    """
+    msg = _joint_trajectory_trusted(stamp_ns, names, times, blocks)
+    if len(_SEALED_TRAJ) >= 8:
+        _SEALED_TRAJ.clear()
+    _SEALED_TRAJ[id(msg)] = (msg, msg.__dict__[_BLOCKS], times, blocks, list(names))
+    return msg
+
+
+def _parse_joint_trajectory_sealed(msg: Any, expected_names: list[str], *,
+                                   require: Sequence[str] = ('positions',)
+                                   ) -> ParsedTrajectory:
+    """
+    `parse_joint_trajectory`, without its checks and copies for a message sealed recently.
+
+    For a message from `_joint_trajectory_sealed` (among the last few), while its points were
+    never made, its builder's list still holds the same times and blocks, its names equal the
+    sealed ones, ``expected_names`` (a list) equals them too, every field in ``require`` is
+    present and its stamp is well formed, the message's own immutable arrays are returned (the
+    values `parse_joint_trajectory` returns as copies; these are read-only and shared with
+    the message).  Every other message, or that one after any such change, goes to
+    `parse_joint_trajectory` (its copies, its checks, its errors).
+    """
+    rec = _SEALED_TRAJ.get(id(msg))
+    if rec is not None and rec[0] is msg:
+        d = msg.__dict__
+        lazy, times, blocks, sealed = rec[1], rec[2], rec[3], rec[4]
+        names = d.get('joint_names')
+        if (d.get(_BLOCKS) is lazy and 'points' not in d and lazy[2] is None
+                and lazy[0] is times and lazy[1] is blocks and type(msg) is JointTrajectory
+                and d.get('__msgtype__') == JOINT_TRAJECTORY
+                and type(names) is list and names == sealed
+                and type(expected_names) is list and expected_names == sealed
+                and (type(require) is tuple or type(require) is list)
+                and all(f in _TRAJ_INDEX and blocks[_TRAJ_INDEX[f]] is not None
+                        for f in require)):
+            stamp = msg.header.stamp
+            sec, nanosec = stamp.sec, stamp.nanosec
+            if type(sec) is int and type(nanosec) is int and 0 <= nanosec < _NS:
+                return ParsedTrajectory(sec * _NS + nanosec, times, *blocks)
+    return parse_joint_trajectory(msg, expected_names, require=require)
+
+
 _MATRIX_ARGS = ('positions', 'velocities', 'accelerations', 'efforts')
 
 
@@ -980,6 +1049,7 @@ def parse_joint_state(
 
 _TRAJ_FIELDS = {'positions': 'positions', 'velocities': 'velocities',
                 'accelerations': 'accelerations', 'efforts': 'effort'}
+_TRAJ_INDEX = {label: i for i, label in enumerate(_TRAJ_FIELDS)}  # (the blocks' order)
 
 
 def parse_joint_trajectory(

@@ -149,6 +149,7 @@ class ControllerComponent:
         self._n_samples = int(trajectory.n_samples)
         self._origin_ns = 0  # time of the trajectory's sample 0
         self._window_times: dict[int, np.ndarray] = {}  # /reference relative times, ns
+        self._sealed_times: dict[int, np.ndarray] = {}  # the same, immutable (sealed)
         # per trajectory: (trajectory, its q, q̇, q̈ tables, their (3, N, n) stack or None)
         self._ref_tables: dict[int, tuple[Any, ...]] = {}
         self._ref_names: list[str] | None = None  # the checked names the stacks were made for
@@ -222,13 +223,16 @@ class ControllerComponent:
                     q, qd = _sealed(q), _sealed(qd)  # (one kernel type: read-only C (n,))
                 self._q, self._qd = q, qd
             elif topic == FEEDFORWARD:
-                ff = rm.parse_joint_trajectory(msg, self.joint_names,
-                                               require=('positions', 'efforts'))
+                # (the learner's sealed message: its own immutable arrays, unchecked; any
+                # other message: `parse_joint_trajectory`'s checked copies)
+                ff = rm._parse_joint_trajectory_sealed(msg, self.joint_names,
+                                                       require=('positions', 'efforts'))
                 base = ff.stamp_ns
-                efforts = ff.efforts  # (the parser's own new array: no one else holds it)
-                if not efforts.flags.c_contiguous:  # (rows: C-contiguous (n,) for the kernel)
-                    efforts = np.ascontiguousarray(efforts)
-                efforts.setflags(write=False)  # (rows: the kernel's type; logged by reference)
+                efforts = ff.efforts  # (a new parsed array, or the sealed immutable block)
+                if efforts.flags.writeable or not efforts.flags.c_contiguous:
+                    if not efforts.flags.c_contiguous:  # (rows: C (n,) for the kernel)
+                        efforts = np.ascontiguousarray(efforts)
+                    efforts.setflags(write=False)  # (the kernel's type; logged by reference)
                 store = self._ff
                 if not store:
                     self._ff_on_grid = True
@@ -328,9 +332,15 @@ class ControllerComponent:
             # the window does not wrap: one copy of the rows of the prepared (3, N, n) table,
             # whose three (count, n) blocks are the message's fields (what `joint_trajectory`
             # makes of the row slices below: the same values, row blocks of one new array)
-            w = table[:, i0:i0 + count].copy()
-            return rm._joint_trajectory_trusted(now_ns, self._ref_names.copy(), times.copy(),
-                                                (w[0], w[1], w[2], None))
+            # Sealed (immutable, bytes-backed, see `rm._joint_trajectory_sealed`): the learner's
+            # sealed parse returns these blocks without checks or copies; the window's times
+            # are one immutable array per window offset, shared by the messages
+            w = rm._sealed_copy(table[:, i0:i0 + count])
+            sealed_times = self._sealed_times.get(first - now_ns)
+            if sealed_times is None:
+                sealed_times = self._sealed_times[first - now_ns] = rm._sealed_copy(times)
+            return rm._joint_trajectory_sealed(now_ns, self._ref_names.copy(), sealed_times,
+                                               (w[0], w[1], w[2], None))
         if i0 + count <= traj.n_samples:  # the window does not wrap: row slices, no gather
             q, qd, qdd = traj.q[i0:i0 + count], traj.qd[i0:i0 + count], \
                 traj.qdd[i0:i0 + count]

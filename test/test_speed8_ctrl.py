@@ -95,9 +95,16 @@ def test_reference_windows_are_the_defined_rows_wrapping_or_not(n_samples):
         wraps += i0 + len(msg.points) > n_samples
     assert len(calls) == wraps  # only the wrapping windows take the general builder
     assert (wraps > 0) == (n_samples % 10 != 0)
-    # each message has its own arrays: writing one's points changes no other message
+    # the sealed (non-wrapping) messages' arrays are immutable: writing one's points raises;
+    # a writeable one (the general builder's) is its own: writing it changes no other message
     a, b = ctrl._reference_message(3 * REF), ctrl._reference_message(3 * REF)
-    a.points[0].positions[:] = 1e9
+    if a.points[0].positions.flags.writeable:
+        a.points[0].positions[:] = 1e9
+    else:
+        with pytest.raises(ValueError):
+            a.points[0].positions[:] = 1e9
+        with pytest.raises(ValueError):
+            a.points[0].positions.setflags(write=True)
     _same(b, _expected(3 * REF, traj, 0))
     assert not np.shares_memory(traj.q, a.points[0].positions)
 
