@@ -65,6 +65,7 @@ import numpy as np
 
 LOGGER = logging.getLogger(__name__)
 _add_reduce = np.add.reduce  # (ndarray.sum without its Python wrapper)
+_is_sealed = rm._is_sealed
 
 JOINT_STATES = '/joint_states'
 REFERENCE = '/reference'
@@ -331,12 +332,7 @@ class LearnerComponent:
         times, p, v, a = ref.times_from_start_ns, ref.positions, ref.velocities, \
             ref.accelerations
         if (type(tau) is np.ndarray and tau.dtype == np.float64 and tau.shape == p.shape
-                and not (times.flags.writeable or p.flags.writeable or v.flags.writeable
-                         or a.flags.writeable)
-                and type(times.base) is np.ndarray and type(times.base.base) is bytes
-                and type(p.base) is np.ndarray and type(p.base.base) is bytes
-                and type(v.base) is np.ndarray and type(v.base.base) is bytes
-                and type(a.base) is np.ndarray and type(a.base.base) is bytes
+                and _is_sealed(times) and _is_sealed(p) and _is_sealed(v) and _is_sealed(a)
                 and type(ref.stamp_ns) is int and 0 <= ref.stamp_ns <= rm._MAX_STAMP_NS
                 and isfinite(_add_reduce(tau, None))):
             names = list(rm._checked_names(tuple(self.joint_names), 'names'))

@@ -582,17 +582,27 @@ def _joint_trajectory_trusted(stamp_ns: int, names: list[str], times: np.ndarray
 
 # Trajectories "sealed" between in-process components (the controller's /reference, the
 # learner's /feedforward): the trusted message of immutable arrays (read-only views of bytes
-# objects, see `_joint_state_sealed`), remembered among the last few sealed.  While a message
+# objects, see `_joint_state_sealed`), remembered among the last two sealed.  While a message
 # is one of those, its points never made and its builder's list, times, blocks, names and a
 # well-formed stamp unchanged, `_parse_joint_trajectory_sealed` returns its own (immutable)
 # arrays, without the checks and copies of `parse_joint_trajectory`; anything else is parsed
 # by `parse_joint_trajectory` (its checks, copies and errors).
-_SEALED_TRAJ: dict[int, tuple[Any, ...]] = {}  # id(msg) -> (msg, lazy list, times, blocks, names)
+# the last two sealed (one per direction): (msg, its builder's list, times, blocks, names)
+_SEALED_TRAJ: tuple[tuple[Any, ...], tuple[Any, ...]] = ((None,) * 5, (None,) * 5)
 
 
 def _sealed_copy(arr: np.ndarray) -> np.ndarray:
     """Return an immutable copy of ``arr`` (same dtype, shape, values; C order; bytes-backed)."""
-    return _frombuffer(arr.tobytes(), arr.dtype).reshape(arr.shape)
+    return _ndarray(arr.shape, arr.dtype, arr.tobytes())
+
+
+def _is_sealed(arr: np.ndarray) -> bool:
+    """Whether ``arr`` is immutable: an array (or a view of one) over a ``bytes`` object."""
+    base = arr.base
+    return type(base) is bytes or (type(base) is _ndarray and type(base.base) is bytes)
+
+
+_ndarray = np.ndarray
 
 
 def _joint_trajectory_sealed(stamp_ns: int, names: list[str], times: np.ndarray,
@@ -607,10 +617,9 @@ def _joint_trajectory_sealed(stamp_ns: int, names: list[str], times: np.ndarray,
     earlier sealed message): they may then be shared between messages, since no one can
     write them.  The message is the one `joint_trajectory` makes of the same values.
     """
+    global _SEALED_TRAJ
     msg = _joint_trajectory_trusted(stamp_ns, names, times, blocks)
-    if len(_SEALED_TRAJ) >= 8:
-        _SEALED_TRAJ.clear()
-    _SEALED_TRAJ[id(msg)] = (msg, msg.__dict__[_BLOCKS], times, blocks, list(names))
+    _SEALED_TRAJ = (msg, msg.__dict__[_BLOCKS], times, blocks, list(names)), _SEALED_TRAJ[0]
     return msg
 
 
@@ -620,7 +629,7 @@ def _parse_joint_trajectory_sealed(msg: Any, expected_names: list[str], *,
     """
     `parse_joint_trajectory`, without its checks and copies for a message sealed recently.
 
-    For a message from `_joint_trajectory_sealed` (among the last few), while its points were
+    For a message from `_joint_trajectory_sealed` (one of the last two), while its points were
     never made, its builder's list still holds the same times and blocks, its names equal the
     sealed ones, ``expected_names`` (a list) equals them too, every field in ``require`` is
     present and its stamp is well formed, the message's own immutable arrays are returned (the
@@ -628,8 +637,10 @@ def _parse_joint_trajectory_sealed(msg: Any, expected_names: list[str], *,
     the message).  Every other message, or that one after any such change, goes to
     `parse_joint_trajectory` (its copies, its checks, its errors).
     """
-    rec = _SEALED_TRAJ.get(id(msg))
-    if rec is not None and rec[0] is msg:
+    rec, older = _SEALED_TRAJ
+    if rec[0] is not msg:
+        rec = older
+    if rec[0] is msg:
         d = msg.__dict__
         lazy, times, blocks, sealed = rec[1], rec[2], rec[3], rec[4]
         names = d.get('joint_names')
