@@ -579,7 +579,6 @@ def _joint_trajectory_trusted(stamp_ns: int, names: list[str], times: np.ndarray
     return msg
 
 
-
 # Trajectories "sealed" between in-process components (the controller's /reference, the
 # learner's /feedforward): the trusted message of immutable arrays (read-only views of bytes
 # objects, see `_joint_state_sealed`), remembered among the last two sealed.  While a message
