@@ -579,6 +579,85 @@ def _joint_trajectory_trusted(stamp_ns: int, names: list[str], times: np.ndarray
     return msg
 
 
+# Trajectories "sealed" between in-process components (the controller's /reference, the
+# learner's /feedforward): the trusted message of immutable arrays (read-only views of bytes
+# objects, see `_joint_state_sealed`), remembered among the last two sealed.  While a message
+# is one of those, its points never made and its builder's list, times, blocks, names and a
+# well-formed stamp unchanged, `_parse_joint_trajectory_sealed` returns its own (immutable)
+# arrays, without the checks and copies of `parse_joint_trajectory`; anything else is parsed
+# by `parse_joint_trajectory` (its checks, copies and errors).
+# the last two sealed (one per direction): (msg, its builder's list, times, blocks, names)
+_SEALED_TRAJ: tuple[tuple[Any, ...], tuple[Any, ...]] = ((None,) * 5, (None,) * 5)
+
+
+def _sealed_copy(arr: np.ndarray) -> np.ndarray:
+    """Return an immutable copy of ``arr`` (same dtype, shape, values; C order; bytes-backed)."""
+    return _ndarray(arr.shape, arr.dtype, arr.tobytes())
+
+
+def _is_sealed(arr: np.ndarray) -> bool:
+    """Whether ``arr`` is immutable: an array (or a view of one) over a ``bytes`` object."""
+    base = arr.base
+    return type(base) is bytes or (type(base) is _ndarray and type(base.base) is bytes)
+
+
+_ndarray = np.ndarray
+
+
+def _joint_trajectory_sealed(stamp_ns: int, names: list[str], times: np.ndarray,
+                             blocks: tuple[np.ndarray | None, ...]) -> Any:
+    """
+    `_joint_trajectory_trusted` of immutable arrays; remembered for the sealed parse.
+
+    The caller guarantees what `_joint_trajectory_trusted` needs (``stamp_ns`` an int in
+    [0, 2**31 s) ns, ``names`` a new list of n checked names, ``times`` int64 (K,) >= 0 and
+    strictly increasing, ``blocks`` finite float64 C-contiguous (K, n) or None), and in
+    addition that ``times`` and every block are immutable (`_sealed_copy`, or a block of an
+    earlier sealed message): they may then be shared between messages, since no one can
+    write them.  The message is the one `joint_trajectory` makes of the same values.
+    """
+    global _SEALED_TRAJ
+    msg = _joint_trajectory_trusted(stamp_ns, names, times, blocks)
+    _SEALED_TRAJ = (msg, msg.__dict__[_BLOCKS], times, blocks, list(names)), _SEALED_TRAJ[0]
+    return msg
+
+
+def _parse_joint_trajectory_sealed(msg: Any, expected_names: list[str], *,
+                                   require: Sequence[str] = ('positions',)
+                                   ) -> ParsedTrajectory:
+    """
+    `parse_joint_trajectory`, without its checks and copies for a message sealed recently.
+
+    For a message from `_joint_trajectory_sealed` (one of the last two), while its points were
+    never made, its builder's list still holds the same times and blocks, its names equal the
+    sealed ones, ``expected_names`` (a list) equals them too, every field in ``require`` is
+    present and its stamp is well formed, the message's own immutable arrays are returned (the
+    values `parse_joint_trajectory` returns as copies; these are read-only and shared with
+    the message).  Every other message, or that one after any such change, goes to
+    `parse_joint_trajectory` (its copies, its checks, its errors).
+    """
+    rec, older = _SEALED_TRAJ
+    if rec[0] is not msg:
+        rec = older
+    if rec[0] is msg:
+        d = msg.__dict__
+        lazy, times, blocks, sealed = rec[1], rec[2], rec[3], rec[4]
+        names = d.get('joint_names')
+        if (d.get(_BLOCKS) is lazy and 'points' not in d and lazy[2] is None
+                and lazy[0] is times and lazy[1] is blocks and type(msg) is JointTrajectory
+                and d.get('__msgtype__') == JOINT_TRAJECTORY
+                and type(names) is list and names == sealed
+                and type(expected_names) is list and expected_names == sealed
+                and (type(require) is tuple or type(require) is list)
+                and all(f in _TRAJ_INDEX and blocks[_TRAJ_INDEX[f]] is not None
+                        for f in require)):
+            stamp = msg.header.stamp
+            sec, nanosec = stamp.sec, stamp.nanosec
+            if type(sec) is int and type(nanosec) is int and 0 <= nanosec < _NS:
+                return ParsedTrajectory(sec * _NS + nanosec, times, *blocks)
+    return parse_joint_trajectory(msg, expected_names, require=require)
+
+
 _MATRIX_ARGS = ('positions', 'velocities', 'accelerations', 'efforts')
 
 
@@ -980,6 +1059,7 @@ def parse_joint_state(
 
 _TRAJ_FIELDS = {'positions': 'positions', 'velocities': 'velocities',
                 'accelerations': 'accelerations', 'efforts': 'effort'}
+_TRAJ_INDEX = {label: i for i, label in enumerate(_TRAJ_FIELDS)}  # (the blocks' order)
 
 
 def parse_joint_trajectory(
