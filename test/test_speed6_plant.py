@@ -53,7 +53,6 @@ Q0 = np.array([0.0, 0.8, -3.0, 0.1, 0.7, 0.0])
 QD0 = np.array([0.3, -0.2, 0.3, 0.5, -0.5, 0.4])
 
 
-
 def _pair(**kw):
     sims = []
     for compiled in (True, False):
