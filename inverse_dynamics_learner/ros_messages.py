@@ -421,17 +421,8 @@ def _joint_state_sealed(stamp_ns: int, names: list[str], checked: tuple[str, ...
     if type(stamp_ns) is not int or not 0 <= stamp_ns <= _MAX_STAMP_NS \
             or type(names) is not list or names != private:
         return joint_state(stamp_ns, names, position, velocity, effort)
-    # (`_make_header(_make_time(...), '')` inline: the same objects, two calls fewer)
-    t = _new(Time)
-    t.sec = stamp_ns // _NS
-    t.nanosec = stamp_ns % _NS
-    t.__msgtype__ = _TIME_T
-    h = _new(Header)
-    h.stamp = t
-    h.frame_id = ''
-    h.__msgtype__ = _HEADER_T
     msg = _new(JointState)
-    msg.header = h
+    msg.header = _make_header(_make_time(stamp_ns // _NS, stamp_ns % _NS), '')
     msg.name = list(checked)
     msg.position = p = _frombuffer(position.tobytes())
     msg.velocity = v = _frombuffer(velocity.tobytes())
@@ -471,12 +462,8 @@ def _clock_trusted(stamp_ns: int) -> Any:
     """`clock` of an int stamp (ns) without `ns_to_time`'s checks; the same message object."""
     if type(stamp_ns) is not int or not 0 <= stamp_ns <= _MAX_STAMP_NS:
         return clock(stamp_ns)  # (converts, or raises naming the stamp)
-    t = _new(Time)  # (`_make_time` inline)
-    t.sec = stamp_ns // _NS
-    t.nanosec = stamp_ns % _NS
-    t.__msgtype__ = _TIME_T
     msg = _new(Clock)
-    msg.clock = t
+    msg.clock = _make_time(stamp_ns // _NS, stamp_ns % _NS)
     msg.__msgtype__ = CLOCK
     return msg
 
