@@ -121,3 +121,24 @@ PLANT_PATH_CONFIGS = [
     # neither noise nor ripple (τ_applied is τ_command), measured effort without noise
     {'effort_source': 'measured', 'velocity_source': 'drive'},
 ]
+
+
+def plant_test_torques(sim, rbd, params, k):
+    """
+    Command (n,) N·m for step k of a plant path test: gravity, then break-away and reversal.
+
+    From step 600 a sine of 1.5× the break-away torque on top (every branch of the stick-slip
+    event rule); every 250th step (k % 250 == 7) far beyond the effort limits (clamped); every
+    5th a strided array.  ``rbd``: the rigid-body model of ``params`` (a Puma560Parameters).
+    """
+    from sim_node.friction import StickSlipFriction
+
+    breakaway = StickSlipFriction.from_parameters(params).static_pos
+    tau = rbd.gravity(sim.state.q)
+    if k >= 600:  # break away and reverse (every branch of the event rule)
+        tau = tau + 1.5 * breakaway * np.sin(np.arange(6) + k * 0.004)
+    if k % 250 == 7:
+        tau = tau + 10.0 * params.effort_limits  # clamped
+    if k % 5 == 0:
+        tau = np.repeat(tau, 2)[::2]  # strided
+    return tau

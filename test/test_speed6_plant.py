@@ -45,7 +45,7 @@ from sim_node.friction import StickSlipFriction
 from sim_node.plant_component import PlantComponent
 from sim_node.puma560 import build_model, default_puma560, RigidBodyDynamics
 from sim_node.simulator import PumaSimulator, SimulationDivergedError
-from stubs import assert_same_state, PLANT_PATH_CONFIGS
+from stubs import assert_same_state, PLANT_PATH_CONFIGS, plant_test_torques
 
 PARAMS = default_puma560()
 MODEL = build_model(PARAMS)
@@ -65,18 +65,6 @@ def _pair(**kw):
     return sims
 
 
-def _torques(sim, rbd, k):
-    breakaway = StickSlipFriction.from_parameters(PARAMS).static_pos
-    tau = rbd.gravity(sim.state.q)
-    if k >= 600:  # break away and reverse (every branch of the event rule)
-        tau = tau + 1.5 * breakaway * np.sin(np.arange(6) + k * 0.004)
-    if k % 250 == 7:
-        tau = tau + 10.0 * PARAMS.effort_limits  # clamped
-    if k % 5 == 0:
-        tau = np.repeat(tau, 2)[::2]  # strided
-    return tau
-
-
 @pytest.mark.skipif(not plant_kernels.AVAILABLE, reason='numba not importable')
 @pytest.mark.parametrize('config', PLANT_PATH_CONFIGS)
 def test_fused_step_is_bit_for_bit_the_numpy_path(config):
@@ -87,7 +75,7 @@ def test_fused_step_is_bit_for_bit_the_numpy_path(config):
     real = fused._step_fused
     fused._step_fused = lambda cmd: calls.append(1) or real(cmd)
     for k in range(1500):
-        tau = _torques(fused, rbd, k)
+        tau = plant_test_torques(fused, rbd, PARAMS, k)
         assert_same_state(fused.step(tau), ref.step(tau), k)
         if k == 700:  # a reset between steps: the ripple argument must follow the new state
             assert_same_state(fused.reset(Q0 + 0.1, -QD0), ref.reset(Q0 + 0.1, -QD0), k)

@@ -57,7 +57,7 @@ from sim_node.puma560 import build_model, default_puma560, perturbed_parameters,
 from sim_node.scenario import build_simulator, controller_a_priori_model, PUMA_SIM_SCHEMA
 from sim_node.simulator import PumaSimulator, SimulationDivergedError
 from sim_node.urdf import load_model
-from stubs import assert_same_state, PLANT_PATH_CONFIGS
+from stubs import assert_same_state, PLANT_PATH_CONFIGS, plant_test_torques
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 PARAMS = default_puma560()
@@ -218,18 +218,6 @@ def _same_sims(a, b, k):
     assert a._m_diag == b._m_diag and a._m_diag_step == b._m_diag_step, k  # the diag M cache
 
 
-def _torques(sim, rbd, k):
-    breakaway = StickSlipFriction.from_parameters(PARAMS).static_pos
-    tau = rbd.gravity(sim.state.q)
-    if k >= 600:  # break away and reverse (every branch of the event rule)
-        tau = tau + 1.5 * breakaway * np.sin(np.arange(6) + k * 0.004)
-    if k % 250 == 7:
-        tau = tau + 10.0 * PARAMS.effort_limits  # clamped
-    if k % 5 == 0:
-        tau = np.repeat(tau, 2)[::2]  # strided
-    return tau
-
-
 @needs_numba
 @pytest.mark.parametrize('dynamics', DYNAMICS)
 @pytest.mark.parametrize('config', PLANT_PATH_CONFIGS)
@@ -245,7 +233,7 @@ def test_fused_step_is_bit_for_bit_the_numpy_path_for_both_dynamics(config, dyna
     real = fused._step_fused
     fused._step_fused = lambda cmd: calls.append(1) or real(cmd)
     for k in range(1500):
-        tau = _torques(fused, rbd, k)
+        tau = plant_test_torques(fused, rbd, PARAMS, k)
         before = fused._m_diag_step
         fused.step(tau)
         ref.step(tau)
@@ -275,7 +263,7 @@ def test_noisy_configurations_keep_the_unfused_compiled_step(dynamics):
         assert not fused._fusable
         rbd = RigidBodyDynamics(MODEL)
         for k in range(800):
-            tau = _torques(fused, rbd, k)
+            tau = plant_test_torques(fused, rbd, PARAMS, k)
             fused.step(tau)
             ref.step(tau)
             _same_sims(fused, ref, k)
@@ -380,7 +368,7 @@ def test_numpy_path_uses_the_selected_dynamics():
         sim.reset(Q0, QD0)
         rbd = RigidBodyDynamics(MODEL)
         for k in range(200):
-            sim.step(_torques(sim, rbd, k + 600))
+            sim.step(plant_test_torques(sim, rbd, PARAMS, k + 600))
         paths[d] = sim.state
     a, b = paths['compiled'], paths['pinocchio']
     assert np.allclose(a.q, b.q, rtol=0, atol=1e-9)
@@ -400,5 +388,5 @@ def test_compiled_dynamics_are_compiled_at_construction_not_in_the_loop():
         before = [len(k.overloads) for k in kernels]
         rbd = RigidBodyDynamics(MODEL)
         for k in range(300):
-            sim.step(_torques(sim, rbd, k + 600))
+            sim.step(plant_test_torques(sim, rbd, PARAMS, k + 600))
         assert [len(k.overloads) for k in kernels] == before
