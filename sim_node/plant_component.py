@@ -200,16 +200,8 @@ class PlantComponent:
                     f'now_ns must advance by one period ({self.period_ns} ns): got {now_ns} '
                     f'after {last}'
                 )
-            lat = self.command_latency_steps
-            if lat:  # (`_apply_due_commands(last)` inline)
-                pending = self._pending
-                if pending:
-                    due = last - lat * self.period_ns
-                    while pending and pending[0][0] <= due:
-                        received, tau = pending.popleft()
-                        self._command = tau
-                        # the timeout counts from the time the command takes effect
-                        self._command_time_ns = received + lat * self.period_ns
+            if self.command_latency_steps:
+                self._apply_due_commands(last)
             # the current command (`_current_command`'s common case inline: a fresh command)
             received = self._command_time_ns
             if received is not None and now_ns - received <= self.command_timeout_ns:
