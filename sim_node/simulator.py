@@ -652,9 +652,7 @@ class PumaSimulator:
         if self._diverged is not None:
             raise SimulationDivergedError(f'simulation already diverged: {self._diverged}; '
                                           'call reset()')
-        if self._compiled:  # (`_step_checked` inline)
-            return self._step_fused(tau) if self._fusable else self._step_compiled(tau)
-        return self._step_numpy(tau)
+        return self._step_checked(tau)
 
     def _step_checked(self, cmd: np.ndarray) -> SimState:
         """One step of a checked command (float64 (n,) N·m, finite) on the configured path."""

@@ -30,11 +30,11 @@
 """
 The plant component's per-step path (issue 12, round 2, seam8) against its reference paths.
 
-`_joint_state_sealed` (header and time built inline, the sealed names cached per ``checked``)
+`_joint_state_sealed` (the sealed names cached per ``checked``)
 against the public `joint_state` and `parse_joint_state`, and every fallback; `_clock_trusted`
-against `clock`; `PumaSimulator.step_valid` (dispatch inline) against `step` on every step
-path; `PlantComponent.update` (the due commands taken inline) against the method
-`_apply_due_commands` it inlines and against the latency rule itself; `_make_state` (a
+against `clock`; `PumaSimulator.step_valid` against `step` on every step
+path; `PlantComponent.update` (the due commands) against the method
+`_apply_due_commands` called first and against the latency rule itself; `_make_state` (a
 `_StateBuilder` that becomes a `SimState`) against the dataclass constructor.
 """
 
@@ -170,14 +170,14 @@ def test_step_valid_equals_step(overrides):
 
 
 class _ReferencePlant(PlantComponent):
-    """The plant component whose update takes the due commands by the method it inlines."""
+    """The plant component whose due commands are taken by `_apply_due_commands` first."""
 
     def update(self, now_ns):
         last = self._last_update_ns
         lat = self.command_latency_steps
         if last is not None and lat:
             self._apply_due_commands(last)
-        self.command_latency_steps = 0  # (the inline copy sees none)
+        self.command_latency_steps = 0  # (update's own call then sees none)
         try:
             return super().update(now_ns)
         finally:
