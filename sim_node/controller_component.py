@@ -148,8 +148,8 @@ class ControllerComponent:
         self.trajectory = trajectory
         self._n_samples = int(trajectory.n_samples)
         self._origin_ns = 0  # time of the trajectory's sample 0
-        self._window_times: dict[int, np.ndarray] = {}  # /reference relative times, ns
-        self._sealed_times: dict[int, np.ndarray] = {}  # the same, immutable (sealed)
+        # /reference relative times (K,) ns per window offset, immutable (sealed)
+        self._window_times: dict[int, np.ndarray] = {}
         # per trajectory: (trajectory, its q, q̇, q̈ tables, their (3, N, n) stack or None)
         self._ref_tables: dict[int, tuple[Any, ...]] = {}
         self._ref_names: list[str] | None = None  # the checked names the stacks were made for
@@ -321,10 +321,11 @@ class ControllerComponent:
             traj, origin = self._next  # the window lies after the scheduled switch
         k0, count = first // step, (last - first) // step
         # relative times (first − now) + i·step: the same for every window but the first
-        # (now is a multiple of the step); the builder copies them and the rows
+        # (now is a multiple of the step), one immutable array per offset: shared by the
+        # sealed messages, copied by `joint_trajectory`
         times = self._window_times.get(first - now_ns)
         if times is None:
-            times = np.arange(count, dtype=np.int64) * step + (first - now_ns)
+            times = rm._sealed_copy(np.arange(count, dtype=np.int64) * step + (first - now_ns))
             self._window_times[first - now_ns] = times
         i0 = (k0 - origin // step) % traj.n_samples
         table = self._window_table(traj)
@@ -333,13 +334,9 @@ class ControllerComponent:
             # whose three (count, n) blocks are the message's fields (what `joint_trajectory`
             # makes of the row slices below: the same values, row blocks of one new array)
             # Sealed (immutable, bytes-backed, see `rm._joint_trajectory_sealed`): the learner's
-            # sealed parse returns these blocks without checks or copies; the window's times
-            # are one immutable array per window offset, shared by the messages
+            # sealed parse returns these blocks without checks or copies
             w = rm._sealed_copy(table[:, i0:i0 + count])
-            sealed_times = self._sealed_times.get(first - now_ns)
-            if sealed_times is None:
-                sealed_times = self._sealed_times[first - now_ns] = rm._sealed_copy(times)
-            return rm._joint_trajectory_sealed(now_ns, self._ref_names.copy(), sealed_times,
+            return rm._joint_trajectory_sealed(now_ns, self._ref_names.copy(), times,
                                                (w[0], w[1], w[2], None))
         if i0 + count <= traj.n_samples:  # the window does not wrap: row slices, no gather
             q, qd, qdd = traj.q[i0:i0 + count], traj.qd[i0:i0 + count], \
