@@ -712,7 +712,6 @@ class McapRecorder:
         w = self._writer
         channels = self._channels
         cindex = w._chunk_index
-        counts = w._counts
         limit = w._chunk_size
         limit_ns = _TIME_LIMIT
         pack = _MESSAGE_HEAD.pack
@@ -727,11 +726,8 @@ class McapRecorder:
                     # anything unusual, the first message and the first of a chunk: the
                     # general path, with the writer's state stored before and read after
                     if n:
-                        w._chunk_end_ns = w._end_ns = self._end_ns = end
-                        w._message_count += n
+                        self._store_batch_state(end, n)
                         n = 0
-                        for c in channels.values():  # (the writer's count is the topic's)
-                            counts[c.id] = c.count
                     self.write(topic, msg, t)
                     chunk = w._chunk
                     cindex = w._chunk_index
@@ -761,20 +757,23 @@ class McapRecorder:
                 end = t
                 n += 1
                 if len(chunk) >= limit:
-                    w._chunk_end_ns = w._end_ns = self._end_ns = end
-                    w._message_count += n
+                    self._store_batch_state(end, n)
                     n = 0
-                    for c in channels.values():
-                        counts[c.id] = c.count
                     w.flush()
                     chunk = w._chunk
                     cindex = w._chunk_index
         finally:
             if n:
-                w._chunk_end_ns = w._end_ns = self._end_ns = end
-                w._message_count += n
-                for c in channels.values():
-                    counts[c.id] = c.count
+                self._store_batch_state(end, n)
+
+    def _store_batch_state(self, end: int, n: int) -> None:
+        """Store `write_many`'s local state: ``n`` messages appended, the last at ``end`` ns."""
+        w = self._writer
+        w._chunk_end_ns = w._end_ns = self._end_ns = end
+        w._message_count += n
+        counts = w._counts
+        for c in self._channels.values():  # (the writer's count is the topic's)
+            counts[c.id] = c.count
 
     def write_serialized(self, topic: str, data: bytes | memoryview, log_time_ns: int,
                          publish_time_ns: int | None = None) -> None:
